@@ -1,0 +1,30 @@
+//! # pvgrasp
+//!
+//! Parallel visual grasp planning for unknown objects with a multi-fingered hand, after
+//! Lippiello, Ruggiero, Siciliano and Villani, "Visual Grasp Planning for Unknown Objects Using
+//! a Multi-Fingered Robotic Hand" (IEEE/ASME Trans. Mechatronics). Section numbers in the doc
+//! comments (§III-A, §IV, …) are the paper's.
+//!
+//! Units are SI throughout (metres, seconds, newtons, radians). The world frame has +z up and
+//! the table is the plane z = 0.
+//!
+//! Stages, one module each, with plain data in and out:
+//! - [`mesh`]: triangle meshes (OBJ, STL, PLY), point queries, measures, built-in objects.
+//! - [`camera`]: the pinhole camera with radial-tangential distortion.
+//! - [`stations`]: camera station layouts on the acquisition sphere (§III-A, Fig. 3).
+//! - [`render`]: synthetic capture of a mesh on a table, as a camera would see it.
+//! - [`acquisition`]: the acquisition procedure of §III (blob detection, sphere, stations).
+//! - [`views`]: posed views in `transforms.json` (nerfstudio convention): read, validate, write.
+//! - [`silhouette`]: silhouettes and bounding boxes from images (§III-A).
+
+pub mod acquisition;
+pub mod camera;
+pub mod mesh;
+pub mod render;
+pub mod rng;
+pub mod silhouette;
+pub mod stations;
+pub mod views;
+
+/// 3-vectors in metres (points, directions), in the frame the context states.
+pub type Vec3 = nalgebra::Vector3<f64>;
