@@ -1,0 +1,336 @@
+//! Silhouettes and bounding boxes from images (§III-A, Fig. 4).
+//!
+//! The paper binarises each image "with a self-tuned threshold", cleans it by dilation and
+//! erosion, and takes the smallest rectangle containing the silhouette. pvgrasp does the same
+//! on a quantity that holds on real captures, where the background is not one flat colour:
+//!
+//! 1. **Background model from the image border.** The object lies wholly inside the image, so
+//!    the border shows only background: table, its texture, the room and sky in low views. The
+//!    border pixels are clustered (k-means in RGB, up to six clusters, deterministic start).
+//! 2. **Shadow-tolerant colour distance.** For each pixel colour I and cluster mean μ, the
+//!    brightness ratio α = Iᵀμ / μᵀμ and the chromatic distortion CD = ‖I − αμ‖ separate a
+//!    change of colour from a change of brightness (Horprasert, Harwood and Davis, 1999). A cast
+//!    shadow darkens the table (α well below 1) without changing its chromaticity, so it stays
+//!    background; a pixel is as far from the background as its nearest cluster:
+//!    d = min_c CD/σ_CD,c + max(0, α_min − α)/0.04 + max(0, α − α_max,c)/σ_α,c,
+//!    with the spreads σ measured on each cluster's own border pixels. α_min = 0.3 admits
+//!    shadows that keep 30 % of the light; darker pixels count as object.
+//! 3. **Self-tuned threshold**: Otsu's threshold on the histogram of d (imageproc), never
+//!    below `min_threshold`, so that an image without an object gives an empty silhouette
+//!    instead of thresholded noise.
+//! 4. **Cleaning**: binary opening then closing (imageproc morphology), the largest
+//!    8-connected component, and holes filled — except large holes that look like background
+//!    (a see-through hole such as a torus's or a mug handle's stays open).
+//! 5. **Boundary by mixture**: pixels within two pixels of the boundary are decided by whether
+//!    their colour lies nearer the local object colour than the local background colour along
+//!    the line joining them (the object covers half the pixel or more), since a mixed colour
+//!    can resemble some other background cluster.
+//!
+//! The distance is computed once per distinct colour (7 bits per channel) and the cleaning runs
+//! only in a window around the object, found on a 4× pooled copy of the thresholded image.
+
+mod background;
+mod clean;
+
+use background::{background_distance, border_samples, colour_model, distance_image, D_SCALE};
+use clean::{fill_holes, largest_label, object_window, refine_boundary};
+use image::{GrayImage, Luma, RgbImage};
+use imageproc::distance_transform::Norm;
+use imageproc::region_labelling::{connected_components, Connectivity};
+
+/// A pixel box: the inclusive pixel indices of the silhouette's extreme columns and rows.
+/// In continuous image coordinates the silhouette covers [umin, umax + 1) × [vmin, vmax + 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct PixelBox {
+    pub umin: u32,
+    pub vmin: u32,
+    pub umax: u32,
+    pub vmax: u32,
+}
+
+impl PixelBox {
+    /// `[umin, vmin, umax, vmax]`, as written to `boxes.json`.
+    pub fn to_array(&self) -> [u32; 4] {
+        [self.umin, self.vmin, self.umax, self.vmax]
+    }
+    /// The box's edges in continuous pixel coordinates: [umin, vmin, umax + 1, vmax + 1].
+    pub fn continuous(&self) -> [f64; 4] {
+        [self.umin as f64, self.vmin as f64, self.umax as f64 + 1.0, self.vmax as f64 + 1.0]
+    }
+    /// The smallest distance (px) from the box to the image border.
+    pub fn margin(&self, width: u32, height: u32) -> u32 {
+        self.umin.min(self.vmin).min(width - 1 - self.umax).min(height - 1 - self.vmax)
+    }
+}
+
+/// An object silhouette: mask (255 object, 0 background), bounding box and area.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Silhouette {
+    pub mask: GrayImage,
+    pub bbox: PixelBox,
+    /// Object pixels.
+    pub area: u64,
+    /// The self-tuned threshold on the background distance d (0 for masks given as such).
+    pub threshold: f32,
+}
+
+/// Why no usable silhouette came out of an image.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SilhouetteError {
+    #[error("the silhouette is empty: no object found in the image")]
+    Empty,
+    #[error("the silhouette touches the image border (the object is not wholly in view): box {0:?}")]
+    TouchesBorder([u32; 4]),
+    #[error("the image is too small ({0}x{1}) to segment")]
+    TooSmall(u32, u32),
+}
+
+/// Parameters of [`segment`]; the defaults suit 640x480 to 4K images of an object on a table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentOptions {
+    /// Width of the border band that samples the background (px).
+    pub border: u32,
+    /// Number of background colour clusters.
+    pub clusters: usize,
+    /// Radius of the binary opening (px) that removes specks.
+    pub open_radius: u8,
+    /// Radius of the binary closing (px) that bridges small gaps.
+    pub close_radius: u8,
+    /// Smallest threshold on the background distance d.
+    pub min_threshold: f32,
+    /// Darkest brightness ratio α of a background colour still taken for shadow.
+    pub shadow_min_brightness: f32,
+    /// Holes smaller than this fraction of the silhouette's area are always filled.
+    pub small_hole_fraction: f64,
+    /// Half-width (px) of the band around the boundary decided by colour mixture; 0 disables.
+    pub boundary_band: u8,
+}
+
+impl Default for SegmentOptions {
+    fn default() -> Self {
+        Self {
+            border: 6,
+            clusters: 6,
+            open_radius: 1,
+            close_radius: 2,
+            min_threshold: 5.0,
+            shadow_min_brightness: 0.3,
+            small_hole_fraction: 0.02,
+            boundary_band: 2,
+        }
+    }
+}
+
+/// Bounding box and area of the 255 pixels of `mask`, or `None` when there are none.
+fn extent(mask: &GrayImage) -> Option<(PixelBox, u64)> {
+    let (mut b, mut area) = (PixelBox { umin: u32::MAX, vmin: u32::MAX, umax: 0, vmax: 0 }, 0u64);
+    for (u, v, p) in mask.enumerate_pixels() {
+        if p.0[0] >= 128 {
+            area += 1;
+            b.umin = b.umin.min(u);
+            b.vmin = b.vmin.min(v);
+            b.umax = b.umax.max(u);
+            b.vmax = b.vmax.max(v);
+        }
+    }
+    (area > 0).then_some((b, area))
+}
+
+fn checked(mask: GrayImage, threshold: f32) -> Result<Silhouette, SilhouetteError> {
+    let (w, h) = mask.dimensions();
+    let (bbox, area) = extent(&mask).ok_or(SilhouetteError::Empty)?;
+    if bbox.umin == 0 || bbox.vmin == 0 || bbox.umax == w - 1 || bbox.vmax == h - 1 {
+        return Err(SilhouetteError::TouchesBorder(bbox.to_array()));
+    }
+    Ok(Silhouette { mask, bbox, area, threshold })
+}
+
+/// The silhouette of a mask given as such (a pixel ≥ 128 is object), used as given.
+pub fn from_mask(mask: &GrayImage) -> Result<Silhouette, SilhouetteError> {
+    let binary = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
+        Luma([if mask.get_pixel(u, v).0[0] >= 128 { 255 } else { 0 }])
+    });
+    checked(binary, 0.0)
+}
+
+/// Segments the object's silhouette in `image` (see the module documentation).
+pub fn segment(image: &RgbImage, opts: &SegmentOptions) -> Result<Silhouette, SilhouetteError> {
+    let (w, h) = image.dimensions();
+    if w < 16 || h < 16 {
+        return Err(SilhouetteError::TooSmall(w, h));
+    }
+    let (positions, colours) = border_samples(image, opts.border);
+    let (mut model, assign) = colour_model(&colours, opts.clusters);
+    let first = segment_with(image, &model, opts)?;
+    // An object that reaches the border lends its own colours to the background model, and
+    // its silhouette then stops short of the border. Clusters whose colour is the object's and
+    // whose border pixels lie next to the silhouette are such colours: drop them and segment
+    // again, which then reports the object as touching the border.
+    let suspect = object_coloured_clusters(image, &first, &model, &assign, &positions, opts);
+    if suspect.is_empty() {
+        return Ok(first);
+    }
+    let mut k = 0;
+    model.retain(|_| {
+        k += 1;
+        !suspect.contains(&(k - 1))
+    });
+    if model.is_empty() {
+        return Err(SilhouetteError::TouchesBorder(first.bbox.to_array()));
+    }
+    segment_with(image, &model, opts)
+}
+
+/// Indices of background clusters that look like the object of `first` and whose border
+/// samples lie within 4 % of the image diagonal of its bounding box.
+fn object_coloured_clusters(
+    image: &RgbImage,
+    first: &Silhouette,
+    model: &[background::Cluster],
+    assign: &[usize],
+    positions: &[(u32, u32)],
+    opts: &SegmentOptions,
+) -> Vec<usize> {
+    let (w, h) = image.dimensions();
+    let reach = 0.04 * ((w as f64).powi(2) + (h as f64).powi(2)).sqrt();
+    let b = first.bbox;
+    let near = |&(u, v): &(u32, u32)| {
+        let du = (b.umin as f64 - u as f64).max(u as f64 - b.umax as f64).max(0.0);
+        let dv = (b.vmin as f64 - v as f64).max(v as f64 - b.vmax as f64).max(0.0);
+        du.max(dv) <= reach
+    };
+    let near_clusters: Vec<usize> = (0..model.len())
+        .filter(|&c| positions.iter().zip(assign).any(|(p, &a)| a == c && near(p)))
+        .collect();
+    if near_clusters.is_empty() {
+        return Vec::new();
+    }
+    let step = ((first.area / 4000).max(1) as f64).sqrt().ceil() as u32;
+    let mut samples = Vec::new();
+    for v in (b.vmin..=b.vmax).step_by(step as usize) {
+        for u in (b.umin..=b.umax).step_by(step as usize) {
+            if first.mask.get_pixel(u, v).0[0] == 255 {
+                samples.push(image.get_pixel(u, v).0.map(f32::from));
+            }
+        }
+    }
+    let (object, _) = colour_model(&samples, 4);
+    near_clusters
+        .into_iter()
+        .filter(|&c| {
+            background_distance(model[c].mean(), &object, opts.shadow_min_brightness) < 2.0
+                && background_distance(model[c].mean(), &without(model, c), opts.shadow_min_brightness)
+                    > first.threshold
+        })
+        .collect()
+}
+
+fn without(model: &[background::Cluster], c: usize) -> Vec<background::Cluster> {
+    model.iter().enumerate().filter(|&(k, _)| k != c).map(|(_, m)| *m).collect()
+}
+
+/// Segmentation of `image` against the background colour model `model`.
+fn segment_with(
+    image: &RgbImage,
+    model: &[background::Cluster],
+    opts: &SegmentOptions,
+) -> Result<Silhouette, SilhouetteError> {
+    let (w, h) = image.dimensions();
+    let dist = distance_image(image, model, opts.shadow_min_brightness);
+    let level = imageproc::contrast::otsu_level(&dist).max((opts.min_threshold * D_SCALE) as u8);
+    let threshold = level as f32 / D_SCALE;
+    let binary =
+        imageproc::contrast::threshold(&dist, level, imageproc::contrast::ThresholdType::Binary);
+    let pad = 4 * (opts.open_radius as u32 + opts.close_radius as u32) + 8;
+    let (u0, v0, u1, v1) = object_window(&binary, pad).ok_or(SilhouetteError::Empty)?;
+    let mut crop = image::imageops::crop_imm(&binary, u0, v0, u1 - u0, v1 - v0).to_image();
+    if opts.open_radius > 0 {
+        imageproc::morphology::open_mut(&mut crop, Norm::L2, opts.open_radius);
+    }
+    if opts.close_radius > 0 {
+        imageproc::morphology::close_mut(&mut crop, Norm::L2, opts.close_radius);
+    }
+    let labels = connected_components(&crop, Connectivity::Eight, Luma([0u8]));
+    let best = largest_label(&labels).ok_or(SilhouetteError::Empty)?;
+    let mut blob = GrayImage::from_fn(crop.width(), crop.height(), |u, v| {
+        Luma([if labels.get_pixel(u, v).0[0] == best { 255 } else { 0 }])
+    });
+    fill_holes(&mut blob, &dist, (u0, v0), level, opts.small_hole_fraction);
+    if opts.boundary_band > 0 {
+        let window = 2 * opts.boundary_band as u32 + 2;
+        refine_boundary(&mut blob, image, (u0, v0), opts.boundary_band, window);
+    }
+    let mut mask = GrayImage::new(w, h);
+    image::imageops::replace(&mut mask, &blob, u0 as i64, v0 as i64);
+    checked(mask, threshold)
+}
+
+/// Intersection over union of the object pixels (≥ 128) of two masks of equal size.
+pub fn iou(a: &GrayImage, b: &GrayImage) -> f64 {
+    let (mut inter, mut union) = (0u64, 0u64);
+    for (p, q) in a.pixels().zip(b.pixels()) {
+        let (x, y) = (p.0[0] >= 128, q.0[0] >= 128);
+        inter += u64::from(x && y);
+        union += u64::from(x || y);
+    }
+    if union == 0 {
+        1.0
+    } else {
+        inter as f64 / union as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::{Camera, Intrinsics};
+    use crate::mesh::builtin;
+    use crate::render::{render, Scene, SceneStyle};
+    use crate::stations::StationLayout;
+    use crate::Vec3;
+
+    fn views(mesh: &crate::mesh::Mesh, style: SceneStyle, w: u32, h: u32) -> Vec<crate::render::RenderedView> {
+        let scene = Scene::new(mesh, style);
+        let i = Intrinsics::from_vertical_fov(w, h, 40f64.to_radians());
+        let c = mesh.aabb().center();
+        StationLayout::paper13()
+            .cameras(i, c, 0.3)
+            .iter()
+            .enumerate()
+            .map(|(k, cam)| render(&scene, cam, k as u64))
+            .collect()
+    }
+
+    #[test]
+    fn segmentation_recovers_rendered_masks_of_the_paper_objects() {
+        for mesh in [builtin::teddy(), builtin::bottle()] {
+            for (k, v) in views(&mesh, SceneStyle::default(), 640, 480).iter().enumerate() {
+                let s = segment(&v.image, &SegmentOptions::default()).unwrap();
+                let q = iou(&s.mask, &v.mask);
+                assert!(q > 0.98, "view {k}: IoU {q}");
+            }
+        }
+    }
+
+    #[test]
+    fn an_image_without_object_gives_an_empty_silhouette() {
+        let far = builtin::sphere(0.01, 16).translated(Vec3::new(5.0, 5.0, 0.0));
+        let scene = Scene::new(&far, SceneStyle::default());
+        let i = Intrinsics::from_vertical_fov(320, 240, 40f64.to_radians());
+        let v = render(&scene, &Camera::look_at(i, Vec3::new(0.0, 0.0, 0.5), Vec3::zeros()), 1);
+        assert_eq!(segment(&v.image, &SegmentOptions::default()), Err(SilhouetteError::Empty));
+    }
+
+    #[test]
+    fn an_object_cut_by_the_border_is_reported() {
+        let scene = Scene::new(&builtin::bottle(), SceneStyle::default());
+        let i = Intrinsics::from_vertical_fov(320, 240, 40f64.to_radians());
+        let cam = Camera::look_at(i, Vec3::new(0.0, -0.12, 0.05), Vec3::new(0.0, 0.0, 0.05));
+        let v = render(&scene, &cam, 1);
+        assert!(matches!(
+            segment(&v.image, &SegmentOptions::default()),
+            Err(SilhouetteError::TouchesBorder(_))
+        ));
+        assert!(matches!(from_mask(&v.mask), Err(SilhouetteError::TouchesBorder(_))));
+    }
+}
