@@ -1,1 +1,49 @@
-fn main(){}
+//! `pvgrasp`: the command-line interface, a thin layer over the `pvgrasp` library.
+//!
+//! Exit status: 0 success; 1 valid input but no result (the message says why); 2 bad input or
+//! usage. Every failure prints one `error: …` line on stderr, and no output directory is left
+//! half-written (outputs are staged and moved into place at the end).
+
+mod commands;
+mod output;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "pvgrasp",
+    version,
+    about = "Visual grasp planning for unknown objects with a multi-fingered hand"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render posed views of a mesh as the robot's camera would take them (§III).
+    Render(commands::render::Args),
+    /// Segment the silhouettes of posed views and write masks and bounding boxes (§III-A).
+    Segment(commands::segment::Args),
+    /// Run the paper's experiments on the built-in teddy bear and bottle.
+    Demo(commands::demo::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => commands::render::run(a),
+        Command::Segment(a) => commands::segment::run(a),
+        Command::Demo(a) => commands::demo::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let line = format!("{e:#}").replace('\n', " ");
+            eprintln!("error: {line}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -120,7 +120,9 @@ impl Intrinsics {
 
     /// The unit direction, in the camera frame, of the ray through pixel coordinates (u, v).
     pub fn pixel_direction(&self, u: f64, v: f64) -> Option<Vec3> {
-        let (x, y) = self.distortion.undistort((u - self.cx) / self.fx, (v - self.cy) / self.fy)?;
+        let (x, y) = self
+            .distortion
+            .undistort((u - self.cx) / self.fx, (v - self.cy) / self.fy)?;
         Some(Vec3::new(x, y, 1.0).normalize())
     }
 
@@ -177,7 +179,10 @@ impl Camera {
         let c2w = Matrix3::from_columns(&[right, down, forward]);
         let rot = Rotation3::from_matrix_unchecked(c2w.transpose());
         let t = -(rot * eye);
-        Self { intrinsics, world_to_camera: Isometry3::from_parts(Translation3::from(t), rot.into()) }
+        Self {
+            intrinsics,
+            world_to_camera: Isometry3::from_parts(Translation3::from(t), rot.into()),
+        }
     }
 
     /// A camera from a camera-to-world matrix in the OpenGL convention of `transforms.json`.
@@ -213,7 +218,10 @@ impl Camera {
         let t = -(rot * centre);
         Ok(Self {
             intrinsics,
-            world_to_camera: Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from(rot)),
+            world_to_camera: Isometry3::from_parts(
+                Translation3::from(t),
+                UnitQuaternion::from(rot),
+            ),
         })
     }
 
@@ -223,7 +231,8 @@ impl Camera {
         let r = c2w.rotation.to_rotation_matrix().into_inner() * gl_cv_flip();
         let mut m = Matrix4::identity();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&r);
-        m.fixed_view_mut::<3, 1>(0, 3).copy_from(&c2w.translation.vector);
+        m.fixed_view_mut::<3, 1>(0, 3)
+            .copy_from(&c2w.translation.vector);
         m
     }
 
@@ -252,7 +261,10 @@ impl Camera {
     /// The world ray through pixel coordinates (u, v); `None` where undistortion fails.
     pub fn pixel_ray(&self, u: f64, v: f64) -> Option<Ray> {
         let d = self.intrinsics.pixel_direction(u, v)?;
-        Some(Ray { origin: self.centre(), direction: self.world_to_camera.rotation.inverse() * d })
+        Some(Ray {
+            origin: self.centre(),
+            direction: self.world_to_camera.rotation.inverse() * d,
+        })
     }
 }
 
@@ -266,7 +278,11 @@ mod tests {
 
     #[test]
     fn look_at_puts_the_target_at_the_principal_point_with_z_up_in_the_image() {
-        let cam = Camera::look_at(intrinsics(), Vec3::new(0.3, 0.1, 0.2), Vec3::new(0.0, 0.0, 0.05));
+        let cam = Camera::look_at(
+            intrinsics(),
+            Vec3::new(0.3, 0.1, 0.2),
+            Vec3::new(0.0, 0.0, 0.05),
+        );
         let p = cam.project(&Vec3::new(0.0, 0.0, 0.05)).unwrap();
         assert!((p.x - 640.0).abs() < 1e-9 && (p.y - 480.0).abs() < 1e-9);
         let above = cam.project(&Vec3::new(0.0, 0.0, 0.08)).unwrap();
@@ -279,7 +295,11 @@ mod tests {
 
     #[test]
     fn opengl_pose_round_trips_and_matches_the_nerfstudio_projection() {
-        let cam = Camera::look_at(intrinsics(), Vec3::new(-0.2, 0.25, 0.15), Vec3::new(0.01, 0.0, 0.04));
+        let cam = Camera::look_at(
+            intrinsics(),
+            Vec3::new(-0.2, 0.25, 0.15),
+            Vec3::new(0.01, 0.0, 0.04),
+        );
         let m = cam.opengl_camera_to_world();
         let back = Camera::from_opengl_camera_to_world(cam.intrinsics, &m).unwrap();
         let p = Vec3::new(0.02, -0.01, 0.06);
@@ -291,7 +311,10 @@ mod tests {
         let pc = r.transpose() * (p - t);
         let u = 640.0 + cam.intrinsics.fx * pc.x / -pc.z;
         let v = 480.0 - cam.intrinsics.fy * pc.y / -pc.z;
-        assert!((a.x - u).abs() < 1e-9 && (a.y - v).abs() < 1e-9, "{a} vs {u} {v}");
+        assert!(
+            (a.x - u).abs() < 1e-9 && (a.y - v).abs() < 1e-9,
+            "{a} vs {u} {v}"
+        );
     }
 
     #[test]
@@ -299,22 +322,40 @@ mod tests {
         let i = intrinsics();
         let mut m = Matrix4::identity();
         m[(0, 0)] = 1.1;
-        assert!(matches!(Camera::from_opengl_camera_to_world(i, &m), Err(PoseError::NotOrthonormal(_))));
+        assert!(matches!(
+            Camera::from_opengl_camera_to_world(i, &m),
+            Err(PoseError::NotOrthonormal(_))
+        ));
         let mut m = Matrix4::identity();
         m[(2, 2)] = -1.0;
-        assert!(matches!(Camera::from_opengl_camera_to_world(i, &m), Err(PoseError::Reflection(_))));
+        assert!(matches!(
+            Camera::from_opengl_camera_to_world(i, &m),
+            Err(PoseError::Reflection(_))
+        ));
         let mut m = Matrix4::identity();
         m[(1, 1)] = f64::NAN;
-        assert!(matches!(Camera::from_opengl_camera_to_world(i, &m), Err(PoseError::NonFinite)));
+        assert!(matches!(
+            Camera::from_opengl_camera_to_world(i, &m),
+            Err(PoseError::NonFinite)
+        ));
         let mut m = Matrix4::identity();
         m[(3, 0)] = 0.5;
-        assert!(matches!(Camera::from_opengl_camera_to_world(i, &m), Err(PoseError::LastRow(_))));
+        assert!(matches!(
+            Camera::from_opengl_camera_to_world(i, &m),
+            Err(PoseError::LastRow(_))
+        ));
     }
 
     #[test]
     fn distortion_round_trips_and_pixel_rays_hit_their_points() {
         let mut i = intrinsics();
-        i.distortion = Distortion { k1: -0.12, k2: 0.03, k3: 0.001, p1: 0.0015, p2: -0.0008 };
+        i.distortion = Distortion {
+            k1: -0.12,
+            k2: 0.03,
+            k3: 0.001,
+            p1: 0.0015,
+            p2: -0.0008,
+        };
         for &(x, y) in &[(0.0, 0.0), (0.3, -0.2), (-0.35, 0.28), (0.1, 0.33)] {
             let (xd, yd) = i.distortion.distort(x, y);
             let (ux, uy) = i.distortion.undistort(xd, yd).unwrap();

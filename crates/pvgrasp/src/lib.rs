@@ -14,11 +14,13 @@
 //! - [`stations`]: camera station layouts on the acquisition sphere (§III-A, Fig. 3).
 //! - [`render`]: synthetic capture of a mesh on a table, as a camera would see it.
 //! - [`acquisition`]: the acquisition procedure of §III (blob detection, sphere, stations).
+//! - [`capture`]: synthetic capture (render + acquisition + perturbations) written to disk.
 //! - [`views`]: posed views in `transforms.json` (nerfstudio convention): read, validate, write.
 //! - [`silhouette`]: silhouettes and bounding boxes from images (§III-A).
 
 pub mod acquisition;
 pub mod camera;
+pub mod capture;
 pub mod mesh;
 pub mod render;
 pub mod rng;

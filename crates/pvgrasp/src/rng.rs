@@ -29,7 +29,9 @@ pub struct SplitMix64 {
 impl SplitMix64 {
     /// A generator seeded with `seed`; distinct seeds give independent-looking streams.
     pub fn new(seed: u64) -> Self {
-        Self { state: mix64(seed ^ 0x5DEE_CE66_D1CE_4E5B) }
+        Self {
+            state: mix64(seed ^ 0x5DEE_CE66_D1CE_4E5B),
+        }
     }
 
     /// The next 64 random bits.

@@ -21,7 +21,11 @@ pub enum StationPart {
     Top,
     /// `count` views equally spaced in azimuth at `elevation_deg` above the horizontal, the
     /// first at `azimuth_deg`.
-    Ring { count: u32, elevation_deg: f64, azimuth_deg: f64 },
+    Ring {
+        count: u32,
+        elevation_deg: f64,
+        azimuth_deg: f64,
+    },
 }
 
 /// A layout of camera stations: the parts in order.
@@ -51,7 +55,9 @@ impl Station {
 impl StationLayout {
     /// The paper's 13-view layout.
     pub fn paper13() -> Self {
-        "top+ring:6@60+ring:6@20/30".parse().expect("the built-in layout parses")
+        "top+ring:6@60+ring:6@20/30"
+            .parse()
+            .expect("the built-in layout parses")
     }
 
     /// Every station in order.
@@ -59,10 +65,15 @@ impl StationLayout {
         let mut out = Vec::new();
         for part in &self.parts {
             match *part {
-                StationPart::Top => {
-                    out.push(Station { azimuth: 0.0, elevation: std::f64::consts::FRAC_PI_2 })
-                }
-                StationPart::Ring { count, elevation_deg, azimuth_deg } => {
+                StationPart::Top => out.push(Station {
+                    azimuth: 0.0,
+                    elevation: std::f64::consts::FRAC_PI_2,
+                }),
+                StationPart::Ring {
+                    count,
+                    elevation_deg,
+                    azimuth_deg,
+                } => {
                     for k in 0..count {
                         let az = azimuth_deg + 360.0 * k as f64 / count as f64;
                         out.push(Station {
@@ -98,7 +109,10 @@ impl FromStr for StationLayout {
     type Err = StationsError;
 
     fn from_str(spec: &str) -> Result<Self, Self::Err> {
-        let err = |reason: String| StationsError { spec: spec.to_string(), reason };
+        let err = |reason: String| StationsError {
+            spec: spec.to_string(),
+            reason,
+        };
         if spec.trim() == "paper13" {
             return Ok(Self::paper13());
         }
@@ -112,18 +126,23 @@ impl FromStr for StationLayout {
             let body = p
                 .strip_prefix("ring:")
                 .ok_or_else(|| err(format!("unknown part {p:?}")))?;
-            let (count, rest) =
-                body.split_once('@').ok_or_else(|| err(format!("{p:?} lacks `@ELEV`")))?;
+            let (count, rest) = body
+                .split_once('@')
+                .ok_or_else(|| err(format!("{p:?} lacks `@ELEV`")))?;
             let (elev, az) = match rest.split_once('/') {
                 Some((e, a)) => (e, Some(a)),
                 None => (rest, None),
             };
-            let count: u32 =
-                count.parse().map_err(|_| err(format!("{count:?} is not a station count")))?;
-            let elevation_deg: f64 =
-                elev.parse().map_err(|_| err(format!("{elev:?} is not an elevation in degrees")))?;
+            let count: u32 = count
+                .parse()
+                .map_err(|_| err(format!("{count:?} is not a station count")))?;
+            let elevation_deg: f64 = elev
+                .parse()
+                .map_err(|_| err(format!("{elev:?} is not an elevation in degrees")))?;
             let azimuth_deg: f64 = match az {
-                Some(a) => a.parse().map_err(|_| err(format!("{a:?} is not an azimuth")))?,
+                Some(a) => a
+                    .parse()
+                    .map_err(|_| err(format!("{a:?} is not an azimuth")))?,
                 None => 0.0,
             };
             if count == 0 || count > 360 {
@@ -137,7 +156,11 @@ impl FromStr for StationLayout {
             if !azimuth_deg.is_finite() {
                 return Err(err("the azimuth must be finite".into()));
             }
-            parts.push(StationPart::Ring { count, elevation_deg, azimuth_deg });
+            parts.push(StationPart::Ring {
+                count,
+                elevation_deg,
+                azimuth_deg,
+            });
         }
         let layout = Self { parts };
         if layout.stations().len() < 3 {
@@ -154,10 +177,18 @@ impl fmt::Display for StationLayout {
             .iter()
             .map(|p| match *p {
                 StationPart::Top => "top".to_string(),
-                StationPart::Ring { count, elevation_deg, azimuth_deg } if azimuth_deg == 0.0 => {
+                StationPart::Ring {
+                    count,
+                    elevation_deg,
+                    azimuth_deg,
+                } if azimuth_deg == 0.0 => {
                     format!("ring:{count}@{elevation_deg}")
                 }
-                StationPart::Ring { count, elevation_deg, azimuth_deg } => {
+                StationPart::Ring {
+                    count,
+                    elevation_deg,
+                    azimuth_deg,
+                } => {
                     format!("ring:{count}@{elevation_deg}/{azimuth_deg}")
                 }
             })
@@ -175,8 +206,12 @@ mod tests {
         let s = StationLayout::paper13().stations();
         assert_eq!(s.len(), 13);
         assert!((s[0].elevation - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
-        assert!(s[1..7].iter().all(|x| (x.elevation.to_degrees() - 60.0).abs() < 1e-9));
-        assert!(s[7..].iter().all(|x| (x.elevation.to_degrees() - 20.0).abs() < 1e-9));
+        assert!(s[1..7]
+            .iter()
+            .all(|x| (x.elevation.to_degrees() - 60.0).abs() < 1e-9));
+        assert!(s[7..]
+            .iter()
+            .all(|x| (x.elevation.to_degrees() - 20.0).abs() < 1e-9));
         assert!((s[7].azimuth.to_degrees() - 30.0).abs() < 1e-9);
         assert!((s[2].azimuth.to_degrees() - 60.0).abs() < 1e-9);
     }
@@ -186,7 +221,16 @@ mod tests {
         let l: StationLayout = "top+ring:8@45+ring:8@15/22.5".parse().unwrap();
         assert_eq!(l.stations().len(), 17);
         assert_eq!(l.to_string().parse::<StationLayout>().unwrap(), l);
-        for bad in ["", "ring:0@30", "ring:4@90", "ring:4", "top+ring:x@10", "side", "top", "ring:2@10"] {
+        for bad in [
+            "",
+            "ring:0@30",
+            "ring:4@90",
+            "ring:4",
+            "top+ring:x@10",
+            "side",
+            "top",
+            "ring:2@10",
+        ] {
             assert!(bad.parse::<StationLayout>().is_err(), "{bad:?} accepted");
         }
     }

@@ -74,7 +74,9 @@ pub fn ellipsoid_at(centre: Vec3, semi: Vec3, rotation: Rotation3<f64>, segments
     let rings: Vec<Vec<Vec3>> = (1..rings_n)
         .map(|i| {
             let theta = PI * i as f64 / rings_n as f64;
-            (0..m).map(|j| point(theta, TAU * j as f64 / m as f64)).collect()
+            (0..m)
+                .map(|j| point(theta, TAU * j as f64 / m as f64))
+                .collect()
         })
         .collect();
     ringed_surface(point(0.0, 0.0), &rings, point(PI, 0.0))
@@ -99,7 +101,11 @@ pub fn revolution(profile: &[(f64, f64)], segments: usize) -> Mesh {
         .collect();
     let (_, z_top) = profile[profile.len() - 1];
     let (_, z_bottom) = profile[0];
-    ringed_surface(Vec3::new(0.0, 0.0, z_top), &rings, Vec3::new(0.0, 0.0, z_bottom))
+    ringed_surface(
+        Vec3::new(0.0, 0.0, z_top),
+        &rings,
+        Vec3::new(0.0, 0.0, z_bottom),
+    )
 }
 
 /// A sphere of `radius` (m) resting on the table.
@@ -109,12 +115,20 @@ pub fn sphere(radius: f64, segments: usize) -> Mesh {
 
 /// An axis-aligned ellipsoid with semi-axes `semi` (m) resting on the table.
 pub fn ellipsoid(semi: Vec3, segments: usize) -> Mesh {
-    ellipsoid_at(Vec3::new(0.0, 0.0, semi.z), semi, Rotation3::identity(), segments)
+    ellipsoid_at(
+        Vec3::new(0.0, 0.0, semi.z),
+        semi,
+        Rotation3::identity(),
+        segments,
+    )
 }
 
 /// An upright cylinder of `radius` and `height` (m) resting on the table.
 pub fn cylinder(radius: f64, height: f64, segments: usize) -> Mesh {
-    revolution(&[(0.0, 0.0), (radius, 0.0), (radius, height), (0.0, height)], segments)
+    revolution(
+        &[(0.0, 0.0), (radius, 0.0), (radius, height), (0.0, height)],
+        segments,
+    )
 }
 
 /// A box with edge lengths `size` (m) resting on the table.
@@ -130,12 +144,18 @@ pub fn cuboid(size: Vec3) -> Mesh {
         })
         .collect();
     let triangles = vec![
-        [0, 2, 1], [1, 2, 3], // bottom (-z)
-        [4, 5, 6], [5, 7, 6], // top (+z)
-        [0, 1, 4], [1, 5, 4], // -y
-        [2, 6, 3], [3, 6, 7], // +y
-        [0, 4, 2], [2, 4, 6], // -x
-        [1, 3, 5], [3, 7, 5], // +x
+        [0, 2, 1],
+        [1, 2, 3], // bottom (-z)
+        [4, 5, 6],
+        [5, 7, 6], // top (+z)
+        [0, 1, 4],
+        [1, 5, 4], // -y
+        [2, 6, 3],
+        [3, 6, 7], // +y
+        [0, 4, 2],
+        [2, 4, 6], // -x
+        [1, 3, 5],
+        [3, 7, 5], // +x
     ];
     Mesh::single(vertices, triangles)
 }
@@ -156,7 +176,12 @@ pub fn bottle() -> Mesh {
     for k in 1..=5 {
         profile.push((0.009, 0.087 + 0.014 * k as f64 / 5.0));
     }
-    profile.extend([(0.0105, 0.1015), (0.0105, 0.109), (0.0095, 0.110), (0.0, 0.110)]);
+    profile.extend([
+        (0.0105, 0.1015),
+        (0.0105, 0.109),
+        (0.0095, 0.110),
+        (0.0, 0.110),
+    ]);
     revolution(&profile, 64)
 }
 
@@ -167,9 +192,24 @@ pub fn teddy() -> Mesh {
     let id = Rotation3::identity();
     let tilt = |angle: f64| Rotation3::from_axis_angle(&Vector3::y_axis(), angle);
     let mut parts = vec![
-        ellipsoid_at(Vec3::new(0.0, 0.0, 0.040), Vec3::new(0.026, 0.022, 0.031), id, seg),
-        ellipsoid_at(Vec3::new(0.0, -0.002, 0.083), Vec3::new(0.021, 0.019, 0.020), id, seg),
-        ellipsoid_at(Vec3::new(0.0, -0.020, 0.079), Vec3::new(0.009, 0.008, 0.007), id, seg),
+        ellipsoid_at(
+            Vec3::new(0.0, 0.0, 0.040),
+            Vec3::new(0.026, 0.022, 0.031),
+            id,
+            seg,
+        ),
+        ellipsoid_at(
+            Vec3::new(0.0, -0.002, 0.083),
+            Vec3::new(0.021, 0.019, 0.020),
+            id,
+            seg,
+        ),
+        ellipsoid_at(
+            Vec3::new(0.0, -0.020, 0.079),
+            Vec3::new(0.009, 0.008, 0.007),
+            id,
+            seg,
+        ),
     ];
     for side in [-1.0, 1.0] {
         parts.push(ellipsoid_at(
@@ -209,7 +249,10 @@ mod tests {
     #[test]
     fn primitives_have_their_analytic_volumes() {
         let (v, c) = volume_centroid(&sphere(0.04, 128), 100);
-        assert!((v / (4.0 / 3.0 * PI * 0.04f64.powi(3)) - 1.0).abs() < 2e-3, "{v}");
+        assert!(
+            (v / (4.0 / 3.0 * PI * 0.04f64.powi(3)) - 1.0).abs() < 2e-3,
+            "{v}"
+        );
         assert!((c - Vec3::new(0.0, 0.0, 0.04)).norm() < 1e-6);
         let (v, _) = volume_centroid(&cylinder(0.03, 0.1, 256), 100);
         assert!((v / (PI * 0.03f64.powi(2) * 0.1) - 1.0).abs() < 1e-3, "{v}");

@@ -15,16 +15,28 @@ use std::path::Path;
 /// Loads a mesh from `path`, choosing the parser by the file's extension (`.obj`, `.stl`,
 /// `.ply`, any case), and validates it ([`Mesh::validate`]).
 pub fn load_mesh(path: &Path) -> Result<Mesh, MeshError> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    let bytes = std::fs::read(path)
-        .map_err(|e| MeshError::Read { path: path.to_path_buf(), message: e.to_string() })?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let bytes = std::fs::read(path).map_err(|e| MeshError::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
     let mesh = match ext.as_deref() {
         Some("obj") => parse_obj(&bytes),
         Some("stl") => parse_stl(&bytes),
         Some("ply") => parse_ply(&bytes),
-        _ => return Err(MeshError::Format { path: path.to_path_buf() }),
+        _ => {
+            return Err(MeshError::Format {
+                path: path.to_path_buf(),
+            })
+        }
     }
-    .map_err(|message| MeshError::Read { path: path.to_path_buf(), message })?;
+    .map_err(|message| MeshError::Read {
+        path: path.to_path_buf(),
+        message,
+    })?;
     mesh.validate(path)?;
     Ok(mesh)
 }
@@ -49,9 +61,16 @@ pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, String> {
         if m.mesh.indices.is_empty() {
             return None;
         }
-        let vertices =
-            p.chunks_exact(3).map(|c| Vec3::new(c[0] as f64, c[1] as f64, c[2] as f64)).collect();
-        let triangles = m.mesh.indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let vertices = p
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0] as f64, c[1] as f64, c[2] as f64))
+            .collect();
+        let triangles = m
+            .mesh
+            .indices
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
         Some(Mesh::single(vertices, triangles))
     });
     Ok(Mesh::union(parts))
@@ -61,8 +80,11 @@ pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, String> {
 pub fn parse_stl(bytes: &[u8]) -> Result<Mesh, String> {
     let indexed = stl_io::read_stl(&mut Cursor::new(bytes))
         .map_err(|e| format!("not a valid STL file: {e}"))?;
-    let vertices =
-        indexed.vertices.iter().map(|v| Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64)).collect();
+    let vertices = indexed
+        .vertices
+        .iter()
+        .map(|v| Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64))
+        .collect();
     let mut triangles = Vec::with_capacity(indexed.faces.len());
     for f in &indexed.faces {
         let t = f.vertices;
@@ -106,7 +128,10 @@ pub fn parse_ply(bytes: &[u8]) -> Result<Mesh, String> {
     let ply = parser
         .read_ply(&mut Cursor::new(bytes))
         .map_err(|e| format!("not a valid PLY file: {e}"))?;
-    let verts = ply.payload.get("vertex").ok_or("the PLY file has no `vertex` element")?;
+    let verts = ply
+        .payload
+        .get("vertex")
+        .ok_or("the PLY file has no `vertex` element")?;
     let mut vertices = Vec::with_capacity(verts.len());
     for (i, v) in verts.iter().enumerate() {
         let c = |k: &str| v.get(k).and_then(scalar);
@@ -115,7 +140,10 @@ pub fn parse_ply(bytes: &[u8]) -> Result<Mesh, String> {
             _ => return Err(format!("vertex {i} lacks a numeric x, y or z property")),
         }
     }
-    let faces = ply.payload.get("face").ok_or("the PLY file has no `face` element")?;
+    let faces = ply
+        .payload
+        .get("face")
+        .ok_or("the PLY file has no `face` element")?;
     let mut triangles = Vec::with_capacity(faces.len());
     for (i, f) in faces.iter().enumerate() {
         let list = f
@@ -142,10 +170,15 @@ pub fn parse_ply(bytes: &[u8]) -> Result<Mesh, String> {
 pub fn ply_bytes(mesh: &Mesh, comments: &[&str]) -> Vec<u8> {
     let mut ply = Ply::<DefaultElement>::new();
     ply.header.encoding = Encoding::BinaryLittleEndian;
-    ply.header.comments.extend(comments.iter().map(|c| c.to_string()));
+    ply.header
+        .comments
+        .extend(comments.iter().map(|c| c.to_string()));
     let mut vertex = ElementDef::new("vertex".to_string());
     for k in ["x", "y", "z"] {
-        vertex.properties.add(PropertyDef::new(k.into(), PropertyType::Scalar(ScalarType::Float)));
+        vertex.properties.add(PropertyDef::new(
+            k.into(),
+            PropertyType::Scalar(ScalarType::Float),
+        ));
     }
     ply.header.elements.add(vertex);
     let mut face = ElementDef::new("face".to_string());
@@ -171,7 +204,10 @@ pub fn ply_bytes(mesh: &Mesh, comments: &[&str]) -> Vec<u8> {
         .iter()
         .map(|t| {
             let mut e = DefaultElement::new();
-            e.insert("vertex_indices".into(), Property::ListInt(t.iter().map(|&i| i as i32).collect()));
+            e.insert(
+                "vertex_indices".into(),
+                Property::ListInt(t.iter().map(|&i| i as i32).collect()),
+            );
             e
         })
         .collect();
@@ -185,7 +221,10 @@ pub fn ply_bytes(mesh: &Mesh, comments: &[&str]) -> Vec<u8> {
 
 /// Writes `mesh` to `path` as binary PLY (see [`ply_bytes`]).
 pub fn write_ply(mesh: &Mesh, path: &Path) -> std::io::Result<()> {
-    std::fs::write(path, ply_bytes(mesh, &["written by pvgrasp", "units: metres, +z up"]))
+    std::fs::write(
+        path,
+        ply_bytes(mesh, &["written by pvgrasp", "units: metres, +z up"]),
+    )
 }
 
 #[cfg(test)]
@@ -221,7 +260,9 @@ mod tests {
         assert_eq!(m.triangles.len(), 1);
         let mut bin = vec![0u8; 80];
         bin.extend(1u32.to_le_bytes());
-        for f in [0.0f32, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        for f in [
+            0.0f32, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ] {
             bin.extend(f.to_le_bytes());
         }
         bin.extend([0u8, 0]);

@@ -151,14 +151,20 @@ pub fn sample_surface(mesh: &Mesh, n: usize, seed: u64) -> Vec<SurfaceSample> {
         }
         p
     };
-    let solid = if mesh.parts.len() > 1 { Solid::new(mesh).ok() } else { None };
+    let solid = if mesh.parts.len() > 1 {
+        Solid::new(mesh).ok()
+    } else {
+        None
+    };
     let mut rng = SplitMix64::new(seed);
     let mut out = Vec::with_capacity(n);
     let mut attempts = 0;
     while out.len() < n && attempts < 50 * n + 1000 && total > 0.0 {
         attempts += 1;
         let r = rng.next_f64() * total;
-        let t = cumulative.partition_point(|&c| c < r).min(mesh.triangles.len() - 1);
+        let t = cumulative
+            .partition_point(|&c| c < r)
+            .min(mesh.triangles.len() - 1);
         let [a, b, c] = mesh.corners(t);
         let (mut u, mut v) = (rng.next_f64(), rng.next_f64());
         if u + v > 1.0 {
@@ -171,7 +177,10 @@ pub fn sample_surface(mesh: &Mesh, n: usize, seed: u64) -> Vec<SurfaceSample> {
                 continue;
             }
         }
-        out.push(SurfaceSample { point: p, normal: normals[t] });
+        out.push(SurfaceSample {
+            point: p,
+            normal: normals[t],
+        });
     }
     out
 }
@@ -212,7 +221,11 @@ mod tests {
         assert_eq!(samples.len(), 2000);
         for s in samples {
             // not inside the other sphere: stepping out along the normal leaves the solid
-            assert!(!solid.contains(&(s.point + 1e-4 * s.normal)), "{:?}", s.point);
+            assert!(
+                !solid.contains(&(s.point + 1e-4 * s.normal)),
+                "{:?}",
+                s.point
+            );
         }
     }
 }

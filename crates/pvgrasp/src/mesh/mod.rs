@@ -68,7 +68,11 @@ impl Mesh {
     /// A single-part mesh.
     pub fn single(vertices: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Self {
         let n = triangles.len();
-        Self { vertices, triangles, parts: vec![0..n] }
+        Self {
+            vertices,
+            triangles,
+            parts: vec![0..n],
+        }
     }
 
     /// The union of `meshes` as one mesh whose parts are all their parts.
@@ -78,8 +82,13 @@ impl Mesh {
             let v0 = out.vertices.len() as u32;
             let t0 = out.triangles.len();
             out.vertices.extend(m.vertices);
-            out.triangles.extend(m.triangles.iter().map(|t| [t[0] + v0, t[1] + v0, t[2] + v0]));
-            out.parts.extend(m.parts.into_iter().map(|r| r.start + t0..r.end + t0));
+            out.triangles.extend(
+                m.triangles
+                    .iter()
+                    .map(|t| [t[0] + v0, t[1] + v0, t[2] + v0]),
+            );
+            out.parts
+                .extend(m.parts.into_iter().map(|r| r.start + t0..r.end + t0));
         }
         out
     }
@@ -88,7 +97,11 @@ impl Mesh {
     #[inline]
     pub fn corners(&self, t: usize) -> [Vec3; 3] {
         let [a, b, c] = self.triangles[t];
-        [self.vertices[a as usize], self.vertices[b as usize], self.vertices[c as usize]]
+        [
+            self.vertices[a as usize],
+            self.vertices[b as usize],
+            self.vertices[c as usize],
+        ]
     }
 
     /// The axis-aligned bounding box of the vertices used by triangles.
@@ -126,7 +139,10 @@ impl Mesh {
         (0..self.triangles.len())
             .map(|t| {
                 let [a, b, c] = self.corners(t);
-                (b - a).cross(&(c - a)).try_normalize(0.0).unwrap_or_else(Vec3::zeros)
+                (b - a)
+                    .cross(&(c - a))
+                    .try_normalize(0.0)
+                    .unwrap_or_else(Vec3::zeros)
             })
             .collect()
     }
@@ -134,22 +150,35 @@ impl Mesh {
     /// Checks what every consumer relies on: at least one triangle, finite vertices, indices in
     /// range, and parts that cover the triangles. `source` names the mesh in the error.
     pub fn validate(&self, source: &std::path::Path) -> Result<(), MeshError> {
-        let invalid = |message: String| MeshError::Invalid { path: source.to_path_buf(), message };
+        let invalid = |message: String| MeshError::Invalid {
+            path: source.to_path_buf(),
+            message,
+        };
         if self.triangles.is_empty() {
             return Err(invalid("the mesh has no triangles".into()));
         }
-        if let Some(i) = self.vertices.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+        if let Some(i) = self
+            .vertices
+            .iter()
+            .position(|v| !v.iter().all(|c| c.is_finite()))
+        {
             return Err(invalid(format!("vertex {i} has a non-finite coordinate")));
         }
         let n = self.vertices.len() as u32;
-        if let Some(t) = self.triangles.iter().position(|t| t.iter().any(|&i| i >= n)) {
+        if let Some(t) = self
+            .triangles
+            .iter()
+            .position(|t| t.iter().any(|&i| i >= n))
+        {
             return Err(invalid(format!(
                 "triangle {t} refers to a vertex beyond the {n} vertices of the file"
             )));
         }
         let covered: usize = self.parts.iter().map(|r| r.len()).sum();
         if covered != self.triangles.len() || self.parts.iter().any(|r| r.is_empty()) {
-            return Err(invalid("the mesh's parts do not cover its triangles".into()));
+            return Err(invalid(
+                "the mesh's parts do not cover its triangles".into(),
+            ));
         }
         let ext = self.aabb().extent();
         if ext.max() <= 0.0 {

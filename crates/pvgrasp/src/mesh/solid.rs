@@ -119,7 +119,8 @@ mod tests {
     #[test]
     fn union_contains_points_of_every_part_and_inverted_parts_work() {
         let a = builtin::cuboid(Vec3::new(0.02, 0.02, 0.02));
-        let mut b = builtin::cuboid(Vec3::new(0.02, 0.02, 0.02)).translated(Vec3::new(0.03, 0.0, 0.0));
+        let mut b =
+            builtin::cuboid(Vec3::new(0.02, 0.02, 0.02)).translated(Vec3::new(0.03, 0.0, 0.0));
         for t in &mut b.triangles {
             t.swap(1, 2); // wound inside-out
         }

@@ -25,7 +25,9 @@ pub fn value_noise_2d(x: f64, y: f64, seed: u64) -> f64 {
     let (tx, ty) = (x - xf, y - yf);
     let (sx, sy) = (tx * tx * (3.0 - 2.0 * tx), ty * ty * (3.0 - 2.0 * ty));
     let h = |i: i64, j: i64| {
-        unit_from_bits(mix64(seed ^ mix64((i as u64).wrapping_mul(0x9E37) ^ ((j as u64) << 32))))
+        unit_from_bits(mix64(
+            seed ^ mix64((i as u64).wrapping_mul(0x9E37) ^ ((j as u64) << 32)),
+        ))
     };
     let (i, j) = (xf as i64, yf as i64);
     let a = h(i, j) + sx * (h(i + 1, j) - h(i, j));
@@ -40,7 +42,8 @@ pub fn value_noise_3d(x: f64, y: f64, z: f64, seed: u64) -> f64 {
     let (sx, sy, sz) = (s(x - xf), s(y - yf), s(z - zf));
     let (i, j, k) = (xf as i64, yf as i64, zf as i64);
     let h = |a: i64, b: i64, c: i64| {
-        let key = (a as u64).wrapping_mul(0x9E37_79B1) ^ (b as u64).wrapping_mul(0x85EB_CA77)
+        let key = (a as u64).wrapping_mul(0x9E37_79B1)
+            ^ (b as u64).wrapping_mul(0x85EB_CA77)
             ^ (c as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
         unit_from_bits(mix64(seed ^ key))
     };
@@ -83,7 +86,11 @@ impl TableTexture {
                 t[c] = (MAT_ALBEDO[c] * (1.0 - w) + LINE_ALBEDO[c] * w) * grain * blotch;
             }
         });
-        Self { width, height, texels }
+        Self {
+            width,
+            height,
+            texels,
+        }
     }
 
     /// Albedo at table point (x, y) (m), or `None` off the table.

@@ -177,8 +177,14 @@ pub fn render(scene: &Scene, camera: &Camera, seed: u64) -> RenderedView {
                 let c = tri.map(|i| cam[i as usize]);
                 let pts = c.map(|p| screen(&p));
                 let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
-                let e = |a: [f64; 2], b: [f64; 2]| (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]);
-                let bw = [e(pts[1], pts[2]) / c[0].z, e(pts[2], pts[0]) / c[1].z, e(pts[0], pts[1]) / c[2].z];
+                let e = |a: [f64; 2], b: [f64; 2]| {
+                    (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0])
+                };
+                let bw = [
+                    e(pts[1], pts[2]) / c[0].z,
+                    e(pts[2], pts[0]) / c[1].z,
+                    e(pts[0], pts[1]) / c[2].z,
+                ];
                 let s = bw[0] + bw[1] + bw[2];
                 let cn = &scene.corner_normals[t];
                 let mut n = (cn[0] * bw[0] + cn[1] * bw[1] + cn[2] * bw[2]) / s;
@@ -187,7 +193,11 @@ pub fn render(scene: &Scene, camera: &Camera, seed: u64) -> RenderedView {
                     n = -n;
                 }
                 let diffuse = n.dot(&l) as f32;
-                let vis = if diffuse > 0.0 { scene.shadow.visibility(&(p + n * 3e-4)) } else { 0.0 };
+                let vis = if diffuse > 0.0 {
+                    scene.shadow.visibility(&(p + n * 3e-4))
+                } else {
+                    0.0
+                };
                 lit(scene.object_albedo(&p), diffuse * vis)
             } else if dir.z < 0.0 {
                 let hit = centre - dir * (centre.z / dir.z);
@@ -210,13 +220,19 @@ pub fn render(scene: &Scene, camera: &Camera, seed: u64) -> RenderedView {
         let bits = mix64(view_seed ^ k as u64);
         for ch in 0..3 {
             // Irwin–Hall: the sum of three uniforms on [-1/2, 1/2) has standard deviation 1/2.
-            let u = |s: u32| ((bits >> (ch as u32 * 21 + s * 7)) & 127) as f32 / 128.0 - 0.5 + 1.0 / 256.0;
+            let u = |s: u32| {
+                ((bits >> (ch as u32 * 21 + s * 7)) & 127) as f32 / 128.0 - 0.5 + 1.0 / 256.0
+            };
             let noise = (u(0) + u(1) + u(2)) * 2.0 * sigma;
             px.0[ch] = (c[ch] * 255.0 + noise).round().clamp(0.0, 255.0) as u8;
         }
     }
     let mask = GrayImage::from_fn(w as u32, h as u32, |i, j| {
-        image::Luma([if tri_id[j as usize * w + i as usize] != u32::MAX { 255 } else { 0 }])
+        image::Luma([if tri_id[j as usize * w + i as usize] != u32::MAX {
+            255
+        } else {
+            0
+        }])
     });
     RenderedView { image, mask }
 }
@@ -255,7 +271,11 @@ mod tests {
     fn view(mesh: &Mesh, eye: Vec3, seed: u64) -> RenderedView {
         let scene = Scene::new(mesh, SceneStyle::default());
         let i = Intrinsics::from_vertical_fov(320, 240, 40f64.to_radians());
-        render(&scene, &Camera::look_at(i, eye, Vec3::new(0.0, 0.0, 0.04)), seed)
+        render(
+            &scene,
+            &Camera::look_at(i, eye, Vec3::new(0.0, 0.0, 0.04)),
+            seed,
+        )
     }
 
     #[test]
@@ -283,7 +303,13 @@ mod tests {
     #[test]
     fn the_cast_shadow_darkens_the_table_away_from_the_light() {
         let m = builtin::cylinder(0.02, 0.1, 48);
-        let scene = Scene::new(&m, SceneStyle { sensor_noise: 0.0, ..Default::default() });
+        let scene = Scene::new(
+            &m,
+            SceneStyle {
+                sensor_noise: 0.0,
+                ..Default::default()
+            },
+        );
         let i = Intrinsics::from_vertical_fov(400, 400, 60f64.to_radians());
         let cam = Camera::look_at(i, Vec3::new(0.0, 0.0, 0.5), Vec3::zeros());
         let v = render(&scene, &cam, 0);
@@ -292,8 +318,18 @@ mod tests {
         let lit_pt = Vec3::new(l.x, l.y, 0.0).normalize() * 0.06;
         let px = |p: Vec3| {
             let q = cam.project(&p).unwrap();
-            v.image.get_pixel(q.x as u32, q.y as u32).0.iter().map(|&c| c as u32).sum::<u32>()
+            v.image
+                .get_pixel(q.x as u32, q.y as u32)
+                .0
+                .iter()
+                .map(|&c| c as u32)
+                .sum::<u32>()
         };
-        assert!(px(shadow_pt) * 3 < px(lit_pt) * 2, "{} vs {}", px(shadow_pt), px(lit_pt));
+        assert!(
+            px(shadow_pt) * 3 < px(lit_pt) * 2,
+            "{} vs {}",
+            px(shadow_pt),
+            px(lit_pt)
+        );
     }
 }

@@ -37,8 +37,11 @@ pub fn rasterize_triangle(
     let edge = |p: [f64; 2], q: [f64; 2], x: f64, y: f64| {
         ((q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0])) * inv
     };
-    let (dw0x, dw1x, dw2x) =
-        (-(c[1] - b[1]) * inv, -(a[1] - c[1]) * inv, -(b[1] - a[1]) * inv);
+    let (dw0x, dw1x, dw2x) = (
+        -(c[1] - b[1]) * inv,
+        -(a[1] - c[1]) * inv,
+        -(b[1] - a[1]) * inv,
+    );
     let eps = -1e-12;
     for j in j0..=j1 {
         let y = j as f64 + 0.5;
@@ -73,9 +76,12 @@ mod tests {
         for j in 0..10 {
             for i in 0..10 {
                 let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
-                let s = |p: [f64; 2], q: [f64; 2]| (q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0]);
+                let s = |p: [f64; 2], q: [f64; 2]| {
+                    (q[0] - p[0]) * (y - p[1]) - (q[1] - p[1]) * (x - p[0])
+                };
                 let (a, b, c) = (s(tri[0], tri[1]), s(tri[1], tri[2]), s(tri[2], tri[0]));
-                let inside = (a >= 0.0 && b >= 0.0 && c >= 0.0) || (a <= 0.0 && b <= 0.0 && c <= 0.0);
+                let inside =
+                    (a >= 0.0 && b >= 0.0 && c >= 0.0) || (a <= 0.0 && b <= 0.0 && c <= 0.0);
                 assert_eq!(covered[j * 10 + i], inside, "cell {i},{j}");
             }
         }
@@ -84,10 +90,16 @@ mod tests {
     #[test]
     fn attributes_interpolate_linearly_and_winding_does_not_matter() {
         let mut n = 0;
-        rasterize_triangle([[0.0, 0.0], [0.0, 8.0], [8.0, 0.0]], [0.0, 8.0, 0.0], 8, 8, |_, j, a, _| {
-            assert!((a - (j as f64 + 0.5)).abs() < 1e-9);
-            n += 1;
-        });
+        rasterize_triangle(
+            [[0.0, 0.0], [0.0, 8.0], [8.0, 0.0]],
+            [0.0, 8.0, 0.0],
+            8,
+            8,
+            |_, j, a, _| {
+                assert!((a - (j as f64 + 0.5)).abs() < 1e-9);
+                n += 1;
+            },
+        );
         assert_eq!(n, 36);
     }
 }

@@ -25,7 +25,10 @@ impl ShadowMap {
     /// The shadow map of `mesh` lit from unit direction `toward_light`, `size` texels square.
     pub fn new(mesh: &Mesh, toward_light: Vec3, size: usize) -> Self {
         let l = toward_light.normalize();
-        let u_axis = l.cross(&Vec3::z()).try_normalize(1e-9).unwrap_or_else(Vec3::x);
+        let u_axis = l
+            .cross(&Vec3::z())
+            .try_normalize(1e-9)
+            .unwrap_or_else(Vec3::x);
         let v_axis = l.cross(&u_axis);
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
         for v in &mesh.vertices {
@@ -40,7 +43,12 @@ impl ShadowMap {
         let texel = extent / size as f64;
         let origin = [lo[0] - margin, lo[1] - margin];
         let mut height = vec![f32::NEG_INFINITY; size * size];
-        let grid = |p: &Vec3| [(p.dot(&u_axis) - origin[0]) / texel, (p.dot(&v_axis) - origin[1]) / texel];
+        let grid = |p: &Vec3| {
+            [
+                (p.dot(&u_axis) - origin[0]) / texel,
+                (p.dot(&v_axis) - origin[1]) / texel,
+            ]
+        };
         for t in 0..mesh.triangles.len() {
             let c = mesh.corners(t);
             let pts = [grid(&c[0]), grid(&c[1]), grid(&c[2])];
@@ -50,7 +58,15 @@ impl ShadowMap {
                 *h = h.max(d as f32);
             });
         }
-        Self { toward_light: l, u_axis, v_axis, origin, texel, size, height }
+        Self {
+            toward_light: l,
+            u_axis,
+            v_axis,
+            origin,
+            texel,
+            size,
+            height,
+        }
     }
 
     /// The fraction of the light that reaches world point `p` (m), in [0, 1]: 0 in full shadow.
@@ -61,7 +77,8 @@ impl ShadowMap {
         let cv = (p.dot(&self.v_axis) - self.origin[1]) / self.texel;
         let r = PENUMBRA / self.texel;
         let mut lit = 0u32;
-        const TAPS: [(f64, f64); 5] = [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)];
+        const TAPS: [(f64, f64); 5] =
+            [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)];
         for (du, dv) in TAPS {
             let (i, j) = (cu + du * r, cv + dv * r);
             let blocked = i >= 0.0

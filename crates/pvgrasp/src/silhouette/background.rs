@@ -45,8 +45,11 @@ fn kmeans(samples: &[[f32; 3]], k: usize) -> (Vec<[f32; 3]>, Vec<usize>) {
     let mut centres = vec![samples[0]];
     let mut nearest: Vec<f32> = samples.iter().map(|s| dist2(s, &centres[0])).collect();
     while centres.len() < k {
-        let (i, &d) =
-            nearest.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("samples");
+        let (i, &d) = nearest
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .expect("samples");
         if d < 4.0 {
             break; // every sample is within 2 levels of a centre
         }
@@ -173,4 +176,3 @@ pub(super) fn distance_image(image: &RgbImage, model: &[Cluster], alpha_min: f32
     }
     out
 }
-

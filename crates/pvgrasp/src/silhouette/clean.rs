@@ -17,7 +17,9 @@ pub(super) fn largest_label(labels: &image::ImageBuffer<Luma<u32>, Vec<u32>>) ->
             count[l] += 1;
         }
     }
-    (1..count.len()).max_by_key(|&l| (count[l], std::cmp::Reverse(l))).map(|l| l as u32)
+    (1..count.len())
+        .max_by_key(|&l| (count[l], std::cmp::Reverse(l)))
+        .map(|l| l as u32)
 }
 
 /// A window (u0, v0, u1, v1), exclusive ends, around the largest blob of `binary`, found on a
@@ -97,7 +99,6 @@ pub(super) fn fill_holes(
         }
     }
 }
-
 
 /// Decides the pixels within `band` px of the blob's boundary by the colour mixture they show.
 ///

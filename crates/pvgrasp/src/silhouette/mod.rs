@@ -55,11 +55,19 @@ impl PixelBox {
     }
     /// The box's edges in continuous pixel coordinates: [umin, vmin, umax + 1, vmax + 1].
     pub fn continuous(&self) -> [f64; 4] {
-        [self.umin as f64, self.vmin as f64, self.umax as f64 + 1.0, self.vmax as f64 + 1.0]
+        [
+            self.umin as f64,
+            self.vmin as f64,
+            self.umax as f64 + 1.0,
+            self.vmax as f64 + 1.0,
+        ]
     }
     /// The smallest distance (px) from the box to the image border.
     pub fn margin(&self, width: u32, height: u32) -> u32 {
-        self.umin.min(self.vmin).min(width - 1 - self.umax).min(height - 1 - self.vmax)
+        self.umin
+            .min(self.vmin)
+            .min(width - 1 - self.umax)
+            .min(height - 1 - self.vmax)
     }
 }
 
@@ -79,7 +87,9 @@ pub struct Silhouette {
 pub enum SilhouetteError {
     #[error("the silhouette is empty: no object found in the image")]
     Empty,
-    #[error("the silhouette touches the image border (the object is not wholly in view): box {0:?}")]
+    #[error(
+        "the silhouette touches the image border (the object is not wholly in view): box {0:?}"
+    )]
     TouchesBorder([u32; 4]),
     #[error("the image is too small ({0}x{1}) to segment")]
     TooSmall(u32, u32),
@@ -123,7 +133,15 @@ impl Default for SegmentOptions {
 
 /// Bounding box and area of the 255 pixels of `mask`, or `None` when there are none.
 fn extent(mask: &GrayImage) -> Option<(PixelBox, u64)> {
-    let (mut b, mut area) = (PixelBox { umin: u32::MAX, vmin: u32::MAX, umax: 0, vmax: 0 }, 0u64);
+    let (mut b, mut area) = (
+        PixelBox {
+            umin: u32::MAX,
+            vmin: u32::MAX,
+            umax: 0,
+            vmax: 0,
+        },
+        0u64,
+    );
     for (u, v, p) in mask.enumerate_pixels() {
         if p.0[0] >= 128 {
             area += 1;
@@ -142,13 +160,22 @@ fn checked(mask: GrayImage, threshold: f32) -> Result<Silhouette, SilhouetteErro
     if bbox.umin == 0 || bbox.vmin == 0 || bbox.umax == w - 1 || bbox.vmax == h - 1 {
         return Err(SilhouetteError::TouchesBorder(bbox.to_array()));
     }
-    Ok(Silhouette { mask, bbox, area, threshold })
+    Ok(Silhouette {
+        mask,
+        bbox,
+        area,
+        threshold,
+    })
 }
 
 /// The silhouette of a mask given as such (a pixel ≥ 128 is object), used as given.
 pub fn from_mask(mask: &GrayImage) -> Result<Silhouette, SilhouetteError> {
     let binary = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
-        Luma([if mask.get_pixel(u, v).0[0] >= 128 { 255 } else { 0 }])
+        Luma([if mask.get_pixel(u, v).0[0] >= 128 {
+            255
+        } else {
+            0
+        }])
     });
     checked(binary, 0.0)
 }
@@ -195,12 +222,21 @@ fn object_coloured_clusters(
     let reach = 0.04 * ((w as f64).powi(2) + (h as f64).powi(2)).sqrt();
     let b = first.bbox;
     let near = |&(u, v): &(u32, u32)| {
-        let du = (b.umin as f64 - u as f64).max(u as f64 - b.umax as f64).max(0.0);
-        let dv = (b.vmin as f64 - v as f64).max(v as f64 - b.vmax as f64).max(0.0);
+        let du = (b.umin as f64 - u as f64)
+            .max(u as f64 - b.umax as f64)
+            .max(0.0);
+        let dv = (b.vmin as f64 - v as f64)
+            .max(v as f64 - b.vmax as f64)
+            .max(0.0);
         du.max(dv) <= reach
     };
     let near_clusters: Vec<usize> = (0..model.len())
-        .filter(|&c| positions.iter().zip(assign).any(|(p, &a)| a == c && near(p)))
+        .filter(|&c| {
+            positions
+                .iter()
+                .zip(assign)
+                .any(|(p, &a)| a == c && near(p))
+        })
         .collect();
     if near_clusters.is_empty() {
         return Vec::new();
@@ -219,14 +255,22 @@ fn object_coloured_clusters(
         .into_iter()
         .filter(|&c| {
             background_distance(model[c].mean(), &object, opts.shadow_min_brightness) < 2.0
-                && background_distance(model[c].mean(), &without(model, c), opts.shadow_min_brightness)
-                    > first.threshold
+                && background_distance(
+                    model[c].mean(),
+                    &without(model, c),
+                    opts.shadow_min_brightness,
+                ) > first.threshold
         })
         .collect()
 }
 
 fn without(model: &[background::Cluster], c: usize) -> Vec<background::Cluster> {
-    model.iter().enumerate().filter(|&(k, _)| k != c).map(|(_, m)| *m).collect()
+    model
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| k != c)
+        .map(|(_, m)| *m)
+        .collect()
 }
 
 /// Segmentation of `image` against the background colour model `model`.
@@ -253,7 +297,11 @@ fn segment_with(
     let labels = connected_components(&crop, Connectivity::Eight, Luma([0u8]));
     let best = largest_label(&labels).ok_or(SilhouetteError::Empty)?;
     let mut blob = GrayImage::from_fn(crop.width(), crop.height(), |u, v| {
-        Luma([if labels.get_pixel(u, v).0[0] == best { 255 } else { 0 }])
+        Luma([if labels.get_pixel(u, v).0[0] == best {
+            255
+        } else {
+            0
+        }])
     });
     fill_holes(&mut blob, &dist, (u0, v0), level, opts.small_hole_fraction);
     if opts.boundary_band > 0 {
@@ -289,7 +337,12 @@ mod tests {
     use crate::stations::StationLayout;
     use crate::Vec3;
 
-    fn views(mesh: &crate::mesh::Mesh, style: SceneStyle, w: u32, h: u32) -> Vec<crate::render::RenderedView> {
+    fn views(
+        mesh: &crate::mesh::Mesh,
+        style: SceneStyle,
+        w: u32,
+        h: u32,
+    ) -> Vec<crate::render::RenderedView> {
         let scene = Scene::new(mesh, style);
         let i = Intrinsics::from_vertical_fov(w, h, 40f64.to_radians());
         let c = mesh.aabb().center();
@@ -304,7 +357,10 @@ mod tests {
     #[test]
     fn segmentation_recovers_rendered_masks_of_the_paper_objects() {
         for mesh in [builtin::teddy(), builtin::bottle()] {
-            for (k, v) in views(&mesh, SceneStyle::default(), 640, 480).iter().enumerate() {
+            for (k, v) in views(&mesh, SceneStyle::default(), 640, 480)
+                .iter()
+                .enumerate()
+            {
                 let s = segment(&v.image, &SegmentOptions::default()).unwrap();
                 let q = iou(&s.mask, &v.mask);
                 assert!(q > 0.98, "view {k}: IoU {q}");
@@ -317,8 +373,15 @@ mod tests {
         let far = builtin::sphere(0.01, 16).translated(Vec3::new(5.0, 5.0, 0.0));
         let scene = Scene::new(&far, SceneStyle::default());
         let i = Intrinsics::from_vertical_fov(320, 240, 40f64.to_radians());
-        let v = render(&scene, &Camera::look_at(i, Vec3::new(0.0, 0.0, 0.5), Vec3::zeros()), 1);
-        assert_eq!(segment(&v.image, &SegmentOptions::default()), Err(SilhouetteError::Empty));
+        let v = render(
+            &scene,
+            &Camera::look_at(i, Vec3::new(0.0, 0.0, 0.5), Vec3::zeros()),
+            1,
+        );
+        assert_eq!(
+            segment(&v.image, &SegmentOptions::default()),
+            Err(SilhouetteError::Empty)
+        );
     }
 
     #[test]
@@ -331,6 +394,9 @@ mod tests {
             segment(&v.image, &SegmentOptions::default()),
             Err(SilhouetteError::TouchesBorder(_))
         ));
-        assert!(matches!(from_mask(&v.mask), Err(SilhouetteError::TouchesBorder(_))));
+        assert!(matches!(
+            from_mask(&v.mask),
+            Err(SilhouetteError::TouchesBorder(_))
+        ));
     }
 }

@@ -1,0 +1,75 @@
+//! Output directories that appear whole or not at all.
+
+use anyhow::{Context, Result};
+use std::path::{Path, PathBuf};
+
+/// A staging folder beside the output folder: files are written there, then moved into the
+/// output folder by [`Staged::commit`]. Dropped without a commit, it removes itself.
+pub struct Staged {
+    target: PathBuf,
+    staging: PathBuf,
+    committed: bool,
+}
+
+impl Staged {
+    /// Prepares to write into `target`.
+    pub fn new(target: &Path) -> Result<Self> {
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).with_context(|| {
+            format!(
+                "{}: cannot create the output's parent folder",
+                parent.display()
+            )
+        })?;
+        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging).ok();
+        }
+        std::fs::create_dir_all(&staging)
+            .with_context(|| format!("{}: cannot create a staging folder", staging.display()))?;
+        Ok(Self {
+            target: target.to_path_buf(),
+            staging,
+            committed: false,
+        })
+    }
+
+    /// Where to write.
+    pub fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Moves everything written into the output folder, replacing entries of the same name.
+    pub fn commit(mut self) -> Result<()> {
+        let ctx = |p: &Path| format!("{}: cannot move output into place", p.display());
+        std::fs::create_dir_all(&self.target).with_context(|| ctx(&self.target))?;
+        for entry in std::fs::read_dir(&self.staging).with_context(|| ctx(&self.staging))? {
+            let entry = entry.with_context(|| ctx(&self.staging))?;
+            let to = self.target.join(entry.file_name());
+            if to.is_dir() {
+                std::fs::remove_dir_all(&to).with_context(|| ctx(&to))?;
+            } else if to.exists() {
+                std::fs::remove_file(&to).with_context(|| ctx(&to))?;
+            }
+            std::fs::rename(entry.path(), &to).with_context(|| ctx(&to))?;
+        }
+        std::fs::remove_dir_all(&self.staging).ok();
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.committed {
+            std::fs::remove_dir_all(&self.staging).ok();
+        }
+    }
+}
