@@ -56,7 +56,7 @@ impl AcquisitionOptions {
             intrinsics,
             layout: StationLayout::paper13(),
             home_height: 0.6,
-            min_margin_px: 8,
+            min_margin_px: 16,
             max_attempts: 6,
             segment: SegmentOptions::default(),
         }

@@ -8,8 +8,12 @@ pub(super) struct Cluster {
     inv_norm2: f32,
     norm: f32,
     inv_sigma_cd: f32,
+    alpha_min: f32,
     alpha_max: f32,
     inv_sigma_alpha: f32,
+    /// Whether the object's cast shadow may fall on this background colour (the support
+    /// surface): then darker versions of it, down to the shadow floor, still count as it.
+    receives_shadow: bool,
 }
 
 /// Scale of the quantised distance image: d is stored as round(d × D_SCALE), clamped to 255.
@@ -97,8 +101,10 @@ pub(super) fn colour_model(samples: &[[f32; 3]], k: usize) -> (Vec<Cluster>, Vec
             inv_norm2,
             norm: norm2.sqrt(),
             inv_sigma_cd: 1.0,
+            alpha_min: 0.0,
             alpha_max: 0.0,
             inv_sigma_alpha: 0.0,
+            receives_shadow: false,
         };
         let (mut n, mut cd2, mut a1, mut a2) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
         for (s, _) in samples.iter().zip(&assign).filter(|(_, &a)| a == c) {
@@ -117,6 +123,7 @@ pub(super) fn colour_model(samples: &[[f32; 3]], k: usize) -> (Vec<Cluster>, Vec
         let sigma_alpha = ((a2 / n - (a1 / n).powi(2)).max(0.0)).sqrt().max(0.03);
         out.push(Cluster {
             inv_sigma_cd: 1.0 / sigma_cd,
+            alpha_min: 1.0 - 2.5 * sigma_alpha,
             alpha_max: 1.0 + 2.5 * sigma_alpha,
             inv_sigma_alpha: 1.0 / sigma_alpha,
             ..probe
@@ -135,13 +142,41 @@ impl Cluster {
     }
 }
 
-/// The background distance d of colour `c` (see the module documentation).
-pub(super) fn background_distance(c: [f32; 3], model: &[Cluster], alpha_min: f32) -> f32 {
+/// Marks the clusters of the support surface: those with at least a tenth of their border
+/// samples on the lower half of the border (bottom edge, and side edges below mid-height),
+/// where the camera, held upright above the table, sees the surface the object stands on.
+/// Walls, sky and other distant background do not receive the object's shadow.
+pub(super) fn mark_support(
+    model: &mut [Cluster],
+    assign: &[usize],
+    positions: &[(u32, u32)],
+    height: u32,
+) {
+    for (c, k) in model.iter_mut().enumerate() {
+        let (mut n, mut low) = (0usize, 0usize);
+        for (&a, &(_, v)) in assign.iter().zip(positions) {
+            if a == c {
+                n += 1;
+                low += usize::from(v >= height / 2);
+            }
+        }
+        k.receives_shadow = low * 10 >= n && n > 0;
+    }
+}
+
+/// The background distance d of colour `c` (see the module documentation); `shadow_min` is
+/// the darkest brightness ratio of a shadow on the support surface.
+pub(super) fn background_distance(c: [f32; 3], model: &[Cluster], shadow_min: f32) -> f32 {
     let mut best = f32::INFINITY;
     for k in model {
         let (a, cd) = alpha_cd(c, k.mean, k.inv_norm2);
+        let darker = if k.receives_shadow {
+            (shadow_min.min(k.alpha_min) - a).max(0.0) / 0.04
+        } else {
+            (k.alpha_min - a).max(0.0) * k.inv_sigma_alpha
+        };
         let d = chroma(cd, a, k) * k.inv_sigma_cd
-            + (alpha_min - a).max(0.0) / 0.04
+            + darker
             + (a - k.alpha_max).max(0.0) * k.inv_sigma_alpha;
         best = best.min(d);
     }
@@ -157,22 +192,124 @@ fn chroma(cd: f32, alpha: f32, k: &Cluster) -> f32 {
     cd / brightness.max(24.0)
 }
 
-/// The quantised background distance of every pixel: round(d × 8), clamped to 255.
-pub(super) fn distance_image(image: &RgbImage, model: &[Cluster], alpha_min: f32) -> GrayImage {
+/// A cache of the quantised background distance per colour (7 bits per channel).
+struct DistanceLut<'a> {
+    clusters: &'a [Cluster],
+    shadow_min: f32,
+    table: Vec<u16>,
+}
+
+impl<'a> DistanceLut<'a> {
     const EMPTY: u16 = u16::MAX;
-    let mut lut = vec![EMPTY; 1 << 21];
-    let mut out = GrayImage::new(image.width(), image.height());
-    for (o, p) in out.pixels_mut().zip(image.pixels()) {
-        let [r, g, b] = p.0;
-        let key = ((r as usize >> 1) << 14) | ((g as usize >> 1) << 7) | (b as usize >> 1);
-        let mut q = lut[key];
-        if q == EMPTY {
-            let centre = [r | 1, g | 1, b | 1].map(|x| x as f32);
-            let d = background_distance(centre, model, alpha_min);
-            q = (d * D_SCALE).round().min(255.0) as u16;
-            lut[key] = q;
+
+    fn new(clusters: &'a [Cluster], shadow_min: f32) -> Self {
+        Self {
+            clusters,
+            shadow_min,
+            table: vec![Self::EMPTY; 1 << 21],
         }
-        o.0[0] = q as u8;
+    }
+
+    /// round(d × 8), clamped to 255, of colour `p`.
+    #[inline]
+    fn get(&mut self, p: [u8; 3]) -> u8 {
+        let [r, g, b] = p;
+        let key = ((r as usize >> 1) << 14) | ((g as usize >> 1) << 7) | (b as usize >> 1);
+        let mut q = self.table[key];
+        if q == Self::EMPTY {
+            let centre = [r | 1, g | 1, b | 1].map(|x| x as f32);
+            let d = background_distance(centre, self.clusters, self.shadow_min);
+            q = (d * D_SCALE).round().min(255.0) as u16;
+            self.table[key] = q;
+        }
+        q as u8
+    }
+}
+
+/// Largest background distance (× 8) to the distant clusters through which the distant
+/// region grows.
+const DISTANT_GROW: u8 = (2.5 * D_SCALE) as u8;
+
+/// The quantised background distance of every pixel: round(d × 8), clamped to 255.
+///
+/// Distant background (clusters that do not receive shadow: walls, sky) is compared only where
+/// it is: each such cluster's region grows from its own border samples through pixels that
+/// match it (4-connected, d < 2.5 to that cluster alone), widened by 2 px for mixed edge
+/// pixels. Elsewhere only the support surface's clusters describe the background, so that a
+/// grey object standing on the table is not taken for a grey wall, nor a white one for the sky,
+/// unless it touches a region of that colour.
+pub(super) fn distance_image(
+    image: &RgbImage,
+    model: &[Cluster],
+    assign: &[usize],
+    positions: &[(u32, u32)],
+    shadow_min: f32,
+) -> GrayImage {
+    let support: Vec<Cluster> = model
+        .iter()
+        .filter(|k| k.receives_shadow)
+        .copied()
+        .collect();
+    let near: &[Cluster] = if support.is_empty() { model } else { &support };
+    let mut lut_near = DistanceLut::new(near, shadow_min);
+    let (w, h) = image.dimensions();
+    let mut out = GrayImage::new(w, h);
+    for (o, p) in out.pixels_mut().zip(image.pixels()) {
+        o.0[0] = lut_near.get(p.0);
+    }
+    if support.is_empty() {
+        return out;
+    }
+    for (c, cluster) in model.iter().enumerate().filter(|(_, k)| !k.receives_shadow) {
+        let one = [*cluster];
+        let mut lut = DistanceLut::new(&one, shadow_min);
+        let region = grow_region(image, &mut lut, assign, positions, c);
+        let region =
+            imageproc::morphology::dilate(&region, imageproc::distance_transform::Norm::LInf, 2);
+        for ((o, p), r) in out.pixels_mut().zip(image.pixels()).zip(region.pixels()) {
+            if r.0[0] != 0 {
+                o.0[0] = o.0[0].min(lut.get(p.0));
+            }
+        }
     }
     out
+}
+
+/// The pixels reached from the border samples of cluster `c` through pixels whose distance
+/// to it (in `lut`) is below [`DISTANT_GROW`], 4-connected.
+fn grow_region(
+    image: &RgbImage,
+    lut: &mut DistanceLut,
+    assign: &[usize],
+    positions: &[(u32, u32)],
+    c: usize,
+) -> GrayImage {
+    let (w, h) = image.dimensions();
+    let mut region = GrayImage::new(w, h);
+    let mut queue: Vec<(u32, u32)> = Vec::new();
+    for (&a, &(u, v)) in assign.iter().zip(positions) {
+        if a == c && region.get_pixel(u, v).0[0] == 0 {
+            region.put_pixel(u, v, image::Luma([255]));
+            queue.push((u, v));
+        }
+    }
+    while let Some((u, v)) = queue.pop() {
+        let neighbours = [
+            (u.wrapping_sub(1), v),
+            (u + 1, v),
+            (u, v.wrapping_sub(1)),
+            (u, v + 1),
+        ];
+        for (x, y) in neighbours {
+            if x < w
+                && y < h
+                && region.get_pixel(x, y).0[0] == 0
+                && lut.get(image.get_pixel(x, y).0) < DISTANT_GROW
+            {
+                region.put_pixel(x, y, image::Luma([255]));
+                queue.push((x, y));
+            }
+        }
+    }
+    region
 }

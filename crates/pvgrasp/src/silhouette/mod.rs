@@ -12,11 +12,18 @@
 //!    change of colour from a change of brightness (Horprasert, Harwood and Davis, 1999). A cast
 //!    shadow darkens the table (α well below 1) without changing its chromaticity, so it stays
 //!    background; a pixel is as far from the background as its nearest cluster:
-//!    d = min_c CD/σ_CD,c + max(0, α_min − α)/0.04 + max(0, α − α_max,c)/σ_α,c,
-//!    with the spreads σ measured on each cluster's own border pixels. α_min = 0.3 admits
-//!    shadows that keep 30 % of the light; darker pixels count as object.
-//! 3. **Self-tuned threshold**: Otsu's threshold on the histogram of d (imageproc), never
-//!    below `min_threshold`, so that an image without an object gives an empty silhouette
+//!    d = min_c θ/σ_θ,c + max(0, α_min,c − α)/s_c + max(0, α − α_max,c)/σ_α,c,
+//!    where θ = CD/‖αμ‖ is the chromatic distortion as an angle and the spreads σ are measured
+//!    on each cluster's own border pixels (α_max,c = 1 + 2.5σ_α,c). Only the support surface
+//!    receives the object's shadow: clusters seen on the lower half of the border get
+//!    α_min = 0.3 (shadows that keep 30 % of the light, s = 0.04), the others (walls, sky)
+//!    only their own brightness spread (α_min,c = 1 − 2.5σ_α,c, s = σ_α,c). Distant clusters
+//!    are compared only inside the region grown from their border pixels through pixels that
+//!    match them, so that a grey object in front of the table is not mistaken for a grey wall
+//!    seen elsewhere in the image.
+//! 3. **Self-tuned threshold**: Otsu's threshold on the histogram of d (imageproc), with d
+//!    clamped at three times `min_threshold` so that the lit and shaded sides of a strongly
+//!    coloured object count as one mode, never below `min_threshold`, so that an image without an object gives an empty silhouette
 //!    instead of thresholded noise.
 //! 4. **Cleaning**: binary opening then closing (imageproc morphology), the largest
 //!    8-connected component, and holes filled — except large holes that look like background
@@ -32,7 +39,9 @@
 mod background;
 mod clean;
 
-use background::{background_distance, border_samples, colour_model, distance_image, D_SCALE};
+use background::{
+    background_distance, border_samples, colour_model, distance_image, mark_support, D_SCALE,
+};
 use clean::{fill_holes, largest_label, object_window, refine_boundary};
 use image::{GrayImage, Luma, RgbImage};
 use imageproc::distance_transform::Norm;
@@ -98,7 +107,8 @@ pub enum SilhouetteError {
 /// Parameters of [`segment`]; the defaults suit 640x480 to 4K images of an object on a table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SegmentOptions {
-    /// Width of the border band that samples the background (px).
+    /// Width of the border band that samples the background (px). A silhouette that comes
+    /// within this width + 4 px of the border is reported as touching it.
     pub border: u32,
     /// Number of background colour clusters.
     pub clusters: usize,
@@ -120,7 +130,7 @@ impl Default for SegmentOptions {
     fn default() -> Self {
         Self {
             border: 6,
-            clusters: 6,
+            clusters: 8,
             open_radius: 1,
             close_radius: 2,
             min_threshold: 5.0,
@@ -188,24 +198,44 @@ pub fn segment(image: &RgbImage, opts: &SegmentOptions) -> Result<Silhouette, Si
     }
     let (positions, colours) = border_samples(image, opts.border);
     let (mut model, assign) = colour_model(&colours, opts.clusters);
-    let first = segment_with(image, &model, opts)?;
+    mark_support(&mut model, &assign, &positions, h);
     // An object that reaches the border lends its own colours to the background model, and
     // its silhouette then stops short of the border. Clusters whose colour is the object's and
     // whose border pixels lie next to the silhouette are such colours: drop them and segment
-    // again, which then reports the object as touching the border.
-    let suspect = object_coloured_clusters(image, &first, &model, &assign, &positions, opts);
-    if suspect.is_empty() {
-        return Ok(first);
+    // again (a few rounds, as the silhouette grows toward other such clusters), which then
+    // reports the object as touching the border.
+    let mut silhouette = segment_with(image, &model, &assign, &positions, opts)?;
+    let mut assign = assign;
+    for _ in 0..4 {
+        let suspect =
+            object_coloured_clusters(image, &silhouette, &model, &assign, &positions, opts);
+        if suspect.is_empty() {
+            break;
+        }
+        let mut renumber = vec![usize::MAX; model.len()];
+        let mut kept = Vec::new();
+        for (c, k) in model.iter().enumerate() {
+            if !suspect.contains(&c) {
+                renumber[c] = kept.len();
+                kept.push(*k);
+            }
+        }
+        if kept.is_empty() {
+            return Err(SilhouetteError::TouchesBorder(silhouette.bbox.to_array()));
+        }
+        assign = assign
+            .iter()
+            .map(|&a| if a == usize::MAX { a } else { renumber[a] })
+            .collect();
+        model = kept;
+        silhouette = segment_with(image, &model, &assign, &positions, opts)?;
     }
-    let mut k = 0;
-    model.retain(|_| {
-        k += 1;
-        !suspect.contains(&(k - 1))
-    });
-    if model.is_empty() {
-        return Err(SilhouetteError::TouchesBorder(first.bbox.to_array()));
+    // A silhouette that reaches into the border band has lent its colours to the background
+    // model there: the object is not safely inside the image.
+    if silhouette.bbox.margin(w, h) < opts.border + 4 {
+        return Err(SilhouetteError::TouchesBorder(silhouette.bbox.to_array()));
     }
-    segment_with(image, &model, opts)
+    Ok(silhouette)
 }
 
 /// Indices of background clusters that look like the object of `first` and whose border
@@ -277,11 +307,17 @@ fn without(model: &[background::Cluster], c: usize) -> Vec<background::Cluster> 
 fn segment_with(
     image: &RgbImage,
     model: &[background::Cluster],
+    assign: &[usize],
+    positions: &[(u32, u32)],
     opts: &SegmentOptions,
 ) -> Result<Silhouette, SilhouetteError> {
     let (w, h) = image.dimensions();
-    let dist = distance_image(image, model, opts.shadow_min_brightness);
-    let level = imageproc::contrast::otsu_level(&dist).max((opts.min_threshold * D_SCALE) as u8);
+    let dist = distance_image(image, model, assign, positions, opts.shadow_min_brightness);
+    // Otsu on d clamped at 3 × min_threshold: a strongly coloured object would otherwise form
+    // modes of its own (lit and shaded sides) and the threshold would split the object.
+    let cap = (3.0 * opts.min_threshold * D_SCALE).min(255.0) as u8;
+    let clamped = GrayImage::from_fn(w, h, |u, v| Luma([dist.get_pixel(u, v).0[0].min(cap)]));
+    let level = imageproc::contrast::otsu_level(&clamped).max((opts.min_threshold * D_SCALE) as u8);
     let threshold = level as f32 / D_SCALE;
     let binary =
         imageproc::contrast::threshold(&dist, level, imageproc::contrast::ThresholdType::Binary);
@@ -390,10 +426,12 @@ mod tests {
         let i = Intrinsics::from_vertical_fov(320, 240, 40f64.to_radians());
         let cam = Camera::look_at(i, Vec3::new(0.0, -0.12, 0.05), Vec3::new(0.0, 0.0, 0.05));
         let v = render(&scene, &cam, 1);
-        assert!(matches!(
-            segment(&v.image, &SegmentOptions::default()),
-            Err(SilhouetteError::TouchesBorder(_))
-        ));
+        let r = segment(&v.image, &SegmentOptions::default());
+        assert!(
+            matches!(r, Err(SilhouetteError::TouchesBorder(_))),
+            "{:?}",
+            r.map(|s| s.bbox)
+        );
         assert!(matches!(
             from_mask(&v.mask),
             Err(SilhouetteError::TouchesBorder(_))

@@ -132,7 +132,7 @@ pub fn load(views: &Path, opts: LoadOptions) -> Result<Views, ViewsError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::camera::{Camera, Intrinsics};
+    use crate::camera::Intrinsics;
     use crate::stations::StationLayout;
     use crate::Vec3;
 

@@ -1,0 +1,331 @@
+//! The `pvgrasp` command end to end: outputs, determinism, and clear errors (exit status 2,
+//! one `error:` line naming the file, frame and field, no output left behind) for bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn pvgrasp(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_pvgrasp"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pvgrasp-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Renders a small dataset of the built-in box into `dir/views`.
+fn small_views(dir: &Path) -> PathBuf {
+    let views = dir.join("views");
+    let (code, _, err) = pvgrasp(&[
+        "render",
+        "builtin:box",
+        "--out",
+        s(&views),
+        "--size",
+        "400x300",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    views
+}
+
+/// Runs a failing command and checks the error contract; returns the error line.
+fn fails(args: &[&str], out: &Path, needle: &str) -> String {
+    let (code, _, err) = pvgrasp(args);
+    assert_eq!(code, 2, "exit status for {args:?}: {err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "one line expected: {err}");
+    assert!(lines[0].starts_with("error: "), "{err}");
+    assert!(lines[0].contains(needle), "{:?} lacks {needle:?}", lines[0]);
+    assert!(!out.exists(), "{} was written", out.display());
+    lines[0].to_string()
+}
+
+#[test]
+fn render_is_bit_identical_for_a_seed_and_segment_writes_masks_and_boxes() {
+    let dir = temp("render");
+    let views = small_views(&dir);
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(views.join("transforms.json")).unwrap())
+            .unwrap();
+    assert_eq!(t["frames"].as_array().unwrap().len(), 13);
+    assert_eq!(t["table_plane"], serde_json::json!([0.0, 0.0, 1.0, 0.0]));
+    let again = dir.join("again");
+    assert_eq!(
+        pvgrasp(&[
+            "render",
+            "builtin:box",
+            "--out",
+            s(&again),
+            "--size",
+            "400x300"
+        ])
+        .0,
+        0
+    );
+    for f in ["transforms.json", "images/004.png", "masks/011.png"] {
+        assert_eq!(
+            std::fs::read(views.join(f)).unwrap(),
+            std::fs::read(again.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let other = dir.join("other");
+    let args = [
+        "render",
+        "builtin:box",
+        "--out",
+        s(&other),
+        "--size",
+        "400x300",
+        "--seed",
+        "9",
+    ];
+    assert_eq!(pvgrasp(&args).0, 0);
+    assert_ne!(
+        std::fs::read(views.join("images/004.png")).unwrap(),
+        std::fs::read(other.join("images/004.png")).unwrap()
+    );
+
+    let seg = dir.join("seg");
+    let (code, _, err) = pvgrasp(&["segment", s(&views), "--out", s(&seg)]);
+    assert_eq!(code, 0, "{err}");
+    let boxes: Vec<[u32; 4]> =
+        serde_json::from_str(&std::fs::read_to_string(seg.join("boxes.json")).unwrap()).unwrap();
+    assert_eq!(boxes.len(), 13);
+    let given = dir.join("given");
+    assert_eq!(
+        pvgrasp(&[
+            "segment",
+            s(&views.join("transforms.json")),
+            "--out",
+            s(&given),
+            "--use-masks"
+        ])
+        .0,
+        0
+    );
+    let exact: Vec<[u32; 4]> =
+        serde_json::from_str(&std::fs::read_to_string(given.join("boxes.json")).unwrap()).unwrap();
+    for (a, b) in boxes.iter().zip(&exact) {
+        for k in 0..4 {
+            assert!((a[k] as i64 - b[k] as i64).abs() <= 4, "{a:?} vs {b:?}");
+        }
+        assert!(a[0] < a[2] && a[1] < a[3]);
+    }
+    for k in 0..13 {
+        assert!(seg.join(format!("masks/{k:03}.png")).exists());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn edit(views: &Path, f: impl Fn(&mut serde_json::Value)) {
+    let p = views.join("transforms.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+    f(&mut v);
+    std::fs::write(&p, v.to_string()).unwrap();
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &to.join(e.file_name()));
+        } else {
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn bad_views_give_one_clear_error_and_no_output() {
+    let dir = temp("bad");
+    let good = small_views(&dir);
+    let out = dir.join("out");
+    let case = |name: &str, change: &dyn Fn(&Path), extra: &[&str], needle: &str| {
+        let v = dir.join(name);
+        copy_dir(&good, &v);
+        change(&v);
+        let mut args = vec!["segment", s(&v), "--out", s(&out)];
+        args.extend_from_slice(extra);
+        let line = fails(&args, &out, needle);
+        assert!(line.contains("transforms.json"), "{line}");
+    };
+    case(
+        "missing",
+        &|v| std::fs::remove_file(v.join("images/003.png")).unwrap(),
+        &[],
+        "frame 3 (images/003.png): image",
+    );
+    case(
+        "truncated",
+        &|v| {
+            let p = v.join("images/005.png");
+            let b = std::fs::read(&p).unwrap();
+            std::fs::write(&p, &b[..b.len() / 2]).unwrap();
+        },
+        &[],
+        "frame 5 (images/005.png): image",
+    );
+    case(
+        "corrupt",
+        &|v| std::fs::write(v.join("images/001.png"), b"not an image at all").unwrap(),
+        &[],
+        "frame 1 (images/001.png)",
+    );
+    case(
+        "size",
+        &|v| edit(v, |t| t["w"] = 640.into()),
+        &[],
+        "frame 0 (images/000.png): image: is 400x300, but w x h is 640x300",
+    );
+    case(
+        "rigid",
+        &|v| edit(v, |t| t["frames"][2]["transform_matrix"][0][1] = 0.5.into()),
+        &[],
+        "frame 2 (images/002.png): `transform_matrix` is not rigid",
+    );
+    case(
+        "focal",
+        &|v| edit(v, |t| t["frames"][4]["fl_x"] = 0.0.into()),
+        &[],
+        "frame 4 (images/004.png): `fl_x` = 0 is not a positive focal length",
+    );
+    case(
+        "few",
+        &|v| {
+            edit(v, |t| {
+                t["frames"].as_array_mut().unwrap().truncate(2);
+            })
+        },
+        &[],
+        "at least 3 views",
+    );
+    case(
+        "same",
+        &|v| {
+            edit(v, |t| {
+                t["frames"][9]["transform_matrix"] = t["frames"][8]["transform_matrix"].clone()
+            })
+        },
+        &[],
+        "frame 9 (images/009.png): has the same pose as frame 8",
+    );
+    case(
+        "json",
+        &|v| std::fs::write(v.join("transforms.json"), "{\"frames\": [").unwrap(),
+        &[],
+        "not valid JSON",
+    );
+    case(
+        "nomask",
+        &|v| std::fs::remove_file(v.join("masks/007.png")).unwrap(),
+        &["--use-masks"],
+        "frame 7 (images/007.png): mask",
+    );
+    case(
+        "empty",
+        &|v| {
+            let img = image::RgbImage::from_pixel(400, 300, image::Rgb([90, 120, 160]));
+            img.save(v.join("images/006.png")).unwrap();
+        },
+        &[],
+        "frame 6 (images/006.png): the silhouette is empty",
+    );
+    case(
+        "border",
+        &|v| {
+            image::GrayImage::from_pixel(400, 300, image::Luma([255]))
+                .save(v.join("masks/010.png"))
+                .unwrap();
+        },
+        &["--use-masks"],
+        "frame 10 (images/010.png): the silhouette touches the image border",
+    );
+    fails(
+        &["segment", s(&dir.join("nowhere")), "--out", s(&out)],
+        &out,
+        "nowhere",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_render_arguments_and_meshes_give_one_clear_error() {
+    let dir = temp("render-bad");
+    let out = dir.join("out");
+    fails(
+        &["render", s(&dir.join("none.obj")), "--out", s(&out)],
+        &out,
+        "none.obj",
+    );
+    std::fs::write(dir.join("x.dae"), "x").unwrap();
+    fails(
+        &["render", s(&dir.join("x.dae")), "--out", s(&out)],
+        &out,
+        "unsupported mesh format",
+    );
+    std::fs::write(dir.join("bad.obj"), "v 0 0 0\nv 1 0 0\nf 1 2 7\n").unwrap();
+    fails(
+        &["render", s(&dir.join("bad.obj")), "--out", s(&out)],
+        &out,
+        "bad.obj",
+    );
+    std::fs::write(
+        dir.join("bad.ply"),
+        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nend_header\n1\n",
+    )
+    .unwrap();
+    fails(
+        &["render", s(&dir.join("bad.ply")), "--out", s(&out)],
+        &out,
+        "bad.ply",
+    );
+    std::fs::write(dir.join("bad.stl"), [0u8; 90]).unwrap();
+    fails(
+        &["render", s(&dir.join("bad.stl")), "--out", s(&out)],
+        &out,
+        "bad.stl",
+    );
+    fails(
+        &["render", "builtin:dragon", "--out", s(&out)],
+        &out,
+        "no such built-in object",
+    );
+    fails(
+        &[
+            "render",
+            "builtin:box",
+            "--out",
+            s(&out),
+            "--stations",
+            "ring:3@95",
+        ],
+        &out,
+        "invalid station layout",
+    );
+    fails(
+        &["render", "builtin:box", "--out", s(&out), "--fov-deg", "1"],
+        &out,
+        "--fov-deg",
+    );
+    let (code, _, err) = pvgrasp(&["render", "builtin:box", "--out", s(&out), "--size", "12x9"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.starts_with("error: "));
+    std::fs::remove_dir_all(&dir).ok();
+}
