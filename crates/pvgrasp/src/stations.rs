@@ -181,15 +181,12 @@ impl fmt::Display for StationLayout {
                     count,
                     elevation_deg,
                     azimuth_deg,
-                } if azimuth_deg == 0.0 => {
-                    format!("ring:{count}@{elevation_deg}")
-                }
-                StationPart::Ring {
-                    count,
-                    elevation_deg,
-                    azimuth_deg,
                 } => {
-                    format!("ring:{count}@{elevation_deg}/{azimuth_deg}")
+                    if azimuth_deg == 0.0 {
+                        format!("ring:{count}@{elevation_deg}")
+                    } else {
+                        format!("ring:{count}@{elevation_deg}/{azimuth_deg}")
+                    }
                 }
             })
             .collect();

@@ -48,7 +48,6 @@ pub fn parse_obj(bytes: &[u8]) -> Result<Mesh, String> {
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let mut reader = BufReader::new(Cursor::new(bytes));
     // Materials are irrelevant to geometry: a missing .mtl file is not an error.

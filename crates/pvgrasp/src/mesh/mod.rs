@@ -71,7 +71,7 @@ impl Mesh {
         Self {
             vertices,
             triangles,
-            parts: vec![0..n],
+            parts: std::iter::once(0..n).collect(),
         }
     }
 

@@ -16,8 +16,9 @@ const LINE_ALBEDO: [f32; 3] = [0.42, 0.50, 0.62];
 const WALL: [f32; 3] = [0.56, 0.52, 0.47];
 const SKY_LOW: [f32; 3] = [0.93, 0.95, 0.98];
 const SKY_HIGH: [f32; 3] = [0.72, 0.83, 0.98];
-/// Texel size of the table texture (m).
-const TEXEL: f64 = 0.0005;
+/// Texel size of the table texture (m): fine enough for the 1 cm grid lines, small enough
+/// (4 MB) to stay in cache.
+const TEXEL: f64 = 0.001;
 
 /// Smooth value noise on the integer lattice of the plane, in [0, 1).
 pub fn value_noise_2d(x: f64, y: f64, seed: u64) -> f64 {
@@ -60,7 +61,8 @@ pub fn value_noise_3d(x: f64, y: f64, z: f64, seed: u64) -> f64 {
 pub struct TableTexture {
     width: usize,
     height: usize,
-    texels: Vec<[f32; 3]>,
+    /// Albedo × 255 per channel, 8 bits (the fourth byte pads to 4-byte texels).
+    texels: Vec<[u8; 4]>,
 }
 
 fn line_weight(coord: f64, spacing: f64, half_width: f64) -> f64 {
@@ -73,7 +75,7 @@ impl TableTexture {
     pub fn new() -> Self {
         let width = (2.0 * TABLE_HALF[0] / TEXEL) as usize + 1;
         let height = (2.0 * TABLE_HALF[1] / TEXEL) as usize + 1;
-        let mut texels = vec![[0.0f32; 3]; width * height];
+        let mut texels = vec![[0u8; 4]; width * height];
         texels.iter_mut().enumerate().for_each(|(k, t)| {
             let x = (k % width) as f64 * TEXEL - TABLE_HALF[0];
             let y = (k / width) as f64 * TEXEL - TABLE_HALF[1];
@@ -83,7 +85,8 @@ impl TableTexture {
             let grain = 0.88 + 0.16 * value_noise_2d(x / 0.003, y / 0.003, 11) as f32;
             let blotch = 0.92 + 0.12 * value_noise_2d(x / 0.04, y / 0.04, 12) as f32;
             for c in 0..3 {
-                t[c] = (MAT_ALBEDO[c] * (1.0 - w) + LINE_ALBEDO[c] * w) * grain * blotch;
+                let albedo = (MAT_ALBEDO[c] * (1.0 - w) + LINE_ALBEDO[c] * w) * grain * blotch;
+                t[c] = (albedo * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
             }
         });
         Self {
@@ -103,13 +106,13 @@ impl TableTexture {
         let fy = ((y + TABLE_HALF[1]) / TEXEL).min((self.height - 2) as f64);
         let (i, j) = (fx as usize, fy as usize);
         let (tx, ty) = ((fx - i as f64) as f32, (fy - j as f64) as f32);
-        let at = |i: usize, j: usize| self.texels[j * self.width + i];
+        let at = |i: usize, j: usize| self.texels[j * self.width + i].map(f32::from);
         let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
         let mut out = [0.0; 3];
         for k in 0..3 {
             let top = a[k] + tx * (b[k] - a[k]);
             let bottom = c[k] + tx * (d[k] - c[k]);
-            out[k] = top + ty * (bottom - top);
+            out[k] = (top + ty * (bottom - top)) * (1.0 / 255.0);
         }
         Some(out)
     }

@@ -132,7 +132,7 @@ impl Scene {
 pub fn render(scene: &Scene, camera: &Camera, seed: u64) -> RenderedView {
     let intr = &camera.intrinsics;
     let (w, h) = (intr.width as usize, intr.height as usize);
-    let mut inv_depth = vec![0.0f64; w * h];
+    let mut inv_depth = vec![0.0f32; w * h];
     let mut tri_id = vec![u32::MAX; w * h];
     const NEAR: f64 = 1e-3;
     let cam: Vec<Vec3> = scene.vertices.iter().map(|v| camera.to_camera(v)).collect();
@@ -145,6 +145,7 @@ pub fn render(scene: &Scene, camera: &Camera, seed: u64) -> RenderedView {
         let pts = c.map(|p| screen(&p));
         rasterize_triangle(pts, c.map(|p| 1.0 / p.z), w, h, |i, j, a, _| {
             let k = j * w + i;
+            let a = a as f32;
             if a > inv_depth[k] {
                 inv_depth[k] = a;
                 tri_id[k] = t as u32;
@@ -171,7 +172,7 @@ pub fn render(scene: &Scene, camera: &Camera, seed: u64) -> RenderedView {
             let dir = dir0 + du * i as f64 + dv * j as f64;
             rgb[k] = if tri_id[k] != u32::MAX {
                 let t = tri_id[k] as usize;
-                let p = centre + dir * (1.0 / inv_depth[k]);
+                let p = centre + dir * (1.0 / inv_depth[k] as f64);
                 // perspective-correct barycentrics from the triangle's camera-frame corners
                 let tri = scene.triangles[t];
                 let c = tri.map(|i| cam[i as usize]);
@@ -213,27 +214,26 @@ pub fn render(scene: &Scene, camera: &Camera, seed: u64) -> RenderedView {
     if style.blur {
         blur_121(&mut rgb, w, h);
     }
-    let mut image = RgbImage::new(w as u32, h as u32);
-    let sigma = style.sensor_noise;
+    // Sensor noise: per channel the sum of three 7-bit uniforms from one 64-bit hash per pixel
+    // (Irwin–Hall: standard deviation half the uniforms' range), scaled to `sensor_noise`.
     let view_seed = mix64(seed);
-    for (k, (px, c)) in image.pixels_mut().zip(&rgb).enumerate() {
+    let scale = 2.0 * style.sensor_noise / 128.0;
+    let mut raw = vec![0u8; w * h * 3];
+    for (k, (px, c)) in raw.chunks_exact_mut(3).zip(&rgb).enumerate() {
         let bits = mix64(view_seed ^ k as u64);
         for ch in 0..3 {
-            // Irwin–Hall: the sum of three uniforms on [-1/2, 1/2) has standard deviation 1/2.
-            let u = |s: u32| {
-                ((bits >> (ch as u32 * 21 + s * 7)) & 127) as f32 / 128.0 - 0.5 + 1.0 / 256.0
-            };
-            let noise = (u(0) + u(1) + u(2)) * 2.0 * sigma;
-            px.0[ch] = (c[ch] * 255.0 + noise).round().clamp(0.0, 255.0) as u8;
+            let b = bits >> (21 * ch);
+            let sum = (b & 127) + ((b >> 7) & 127) + ((b >> 14) & 127);
+            let noise = (sum as f32 - 190.5) * scale;
+            px[ch] = ((c[ch] * 255.0 + noise).clamp(0.0, 255.0) + 0.5) as u8;
         }
     }
-    let mask = GrayImage::from_fn(w as u32, h as u32, |i, j| {
-        image::Luma([if tri_id[j as usize * w + i as usize] != u32::MAX {
-            255
-        } else {
-            0
-        }])
-    });
+    let image = RgbImage::from_raw(w as u32, h as u32, raw).expect("w × h pixels");
+    let mask_pixels = tri_id
+        .iter()
+        .map(|&t| if t != u32::MAX { 255 } else { 0 })
+        .collect();
+    let mask = GrayImage::from_raw(w as u32, h as u32, mask_pixels).expect("w × h pixels");
     RenderedView { image, mask }
 }
 

@@ -68,7 +68,7 @@ mod tests {
     #[test]
     fn covers_exactly_the_cells_whose_centres_are_inside() {
         let tri = [[1.2, 0.7], [9.6, 2.1], [3.3, 8.9]];
-        let mut covered = vec![false; 100];
+        let mut covered = [false; 100];
         rasterize_triangle(tri, [0.0; 3], 10, 10, |i, j, _, w| {
             assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-9);
             covered[j * 10 + i] = true;

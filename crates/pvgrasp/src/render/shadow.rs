@@ -76,6 +76,10 @@ impl ShadowMap {
         let cu = (p.dot(&self.u_axis) - self.origin[0]) / self.texel;
         let cv = (p.dot(&self.v_axis) - self.origin[1]) / self.texel;
         let r = PENUMBRA / self.texel;
+        let edge = self.size as f64 + r;
+        if cu < -r || cv < -r || cu >= edge || cv >= edge {
+            return 1.0; // beyond the object's shadow map: nothing between the point and the light
+        }
         let mut lit = 0u32;
         const TAPS: [(f64, f64); 5] =
             [(0.0, 0.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)];

@@ -196,11 +196,12 @@ fn chroma(cd: f32, alpha: f32, k: &Cluster) -> f32 {
 struct DistanceLut<'a> {
     clusters: &'a [Cluster],
     shadow_min: f32,
-    table: Vec<u16>,
+    table: Vec<u8>,
 }
 
 impl<'a> DistanceLut<'a> {
-    const EMPTY: u16 = u16::MAX;
+    /// Marks a colour not yet computed; distances are clamped below it.
+    const EMPTY: u8 = u8::MAX;
 
     fn new(clusters: &'a [Cluster], shadow_min: f32) -> Self {
         Self {
@@ -210,7 +211,7 @@ impl<'a> DistanceLut<'a> {
         }
     }
 
-    /// round(d × 8), clamped to 255, of colour `p`.
+    /// round(d × 8), clamped to 254, of colour `p`.
     #[inline]
     fn get(&mut self, p: [u8; 3]) -> u8 {
         let [r, g, b] = p;
@@ -219,10 +220,10 @@ impl<'a> DistanceLut<'a> {
         if q == Self::EMPTY {
             let centre = [r | 1, g | 1, b | 1].map(|x| x as f32);
             let d = background_distance(centre, self.clusters, self.shadow_min);
-            q = (d * D_SCALE).round().min(255.0) as u16;
+            q = (d * D_SCALE + 0.5).min(254.0) as u8;
             self.table[key] = q;
         }
-        q as u8
+        q
     }
 }
 
@@ -230,7 +231,7 @@ impl<'a> DistanceLut<'a> {
 /// region grows.
 const DISTANT_GROW: u8 = (2.5 * D_SCALE) as u8;
 
-/// The quantised background distance of every pixel: round(d × 8), clamped to 255.
+/// The quantised background distance of every pixel: round(d × 8), clamped to 254.
 ///
 /// Distant background (clusters that do not receive shadow: walls, sky) is compared only where
 /// it is: each such cluster's region grows from its own border samples through pixels that
@@ -263,12 +264,19 @@ pub(super) fn distance_image(
     for (c, cluster) in model.iter().enumerate().filter(|(_, k)| !k.receives_shadow) {
         let one = [*cluster];
         let mut lut = DistanceLut::new(&one, shadow_min);
-        let region = grow_region(image, &mut lut, assign, positions, c);
-        let region =
-            imageproc::morphology::dilate(&region, imageproc::distance_transform::Norm::LInf, 2);
-        for ((o, p), r) in out.pixels_mut().zip(image.pixels()).zip(region.pixels()) {
+        let (region, (u0, v0, u1, v1)) = grow_region(image, &mut lut, assign, positions, c);
+        // widen by 2 px, within the region's bounding box grown by as much
+        let (u0, v0) = (u0.saturating_sub(2), v0.saturating_sub(2));
+        let (u1, v1) = ((u1 + 3).min(w), (v1 + 3).min(h));
+        let crop = image::imageops::crop_imm(&region, u0, v0, u1 - u0, v1 - v0).to_image();
+        let wide =
+            imageproc::morphology::dilate(&crop, imageproc::distance_transform::Norm::LInf, 2);
+        for (x, y, r) in wide.enumerate_pixels() {
             if r.0[0] != 0 {
-                o.0[0] = o.0[0].min(lut.get(p.0));
+                let (u, v) = (x + u0, y + v0);
+                let d = lut.get(image.get_pixel(u, v).0);
+                let o = out.get_pixel_mut(u, v);
+                o.0[0] = o.0[0].min(d);
             }
         }
     }
@@ -276,14 +284,15 @@ pub(super) fn distance_image(
 }
 
 /// The pixels reached from the border samples of cluster `c` through pixels whose distance
-/// to it (in `lut`) is below [`DISTANT_GROW`], 4-connected.
+/// to it (in `lut`) is below [`DISTANT_GROW`], 4-connected, and their bounding box
+/// (u0, v0, u1, v1), inclusive.
 fn grow_region(
     image: &RgbImage,
     lut: &mut DistanceLut,
     assign: &[usize],
     positions: &[(u32, u32)],
     c: usize,
-) -> GrayImage {
+) -> (GrayImage, (u32, u32, u32, u32)) {
     let (w, h) = image.dimensions();
     let mut region = GrayImage::new(w, h);
     let mut queue: Vec<(u32, u32)> = Vec::new();
@@ -293,7 +302,9 @@ fn grow_region(
             queue.push((u, v));
         }
     }
+    let mut bbox = (u32::MAX, u32::MAX, 0, 0);
     while let Some((u, v)) = queue.pop() {
+        bbox = (bbox.0.min(u), bbox.1.min(v), bbox.2.max(u), bbox.3.max(v));
         let neighbours = [
             (u.wrapping_sub(1), v),
             (u + 1, v),
@@ -311,5 +322,8 @@ fn grow_region(
             }
         }
     }
-    region
+    if bbox.0 == u32::MAX {
+        bbox = (0, 0, 0, 0);
+    }
+    (region, bbox)
 }

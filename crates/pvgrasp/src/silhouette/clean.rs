@@ -100,62 +100,138 @@ pub(super) fn fill_holes(
     }
 }
 
-/// Decides the pixels within `band` px of the blob's boundary by the colour mixture they show.
+/// The full-resolution silhouette from the coarse one, `blob` (at half resolution, placed at
+/// `origin` in the half-resolution image): full-resolution pixels whose coarse parent lies
+/// within `band` coarse pixels of the coarse boundary are decided by the colour mixture they
+/// show; the others take their parent's label.
 ///
-/// Each such pixel's colour I is projected on the segment from the local background colour B
-/// (the mean of pixels farther than `band` outside the blob, within `window` px) to the local
-/// object colour F (the mean of pixels farther than `band` inside): the pixel is object when
-/// the projection passes the midpoint, i.e. when the object covers at least half of the pixel.
-/// This is the mask's own definition (a pixel is object when its centre is inside the object's
-/// projection) for edges that are locally straight, and it does not depend on which background
-/// cluster a mixed colour happens to resemble. Pixels without both references, or where F and B
-/// differ by less than 12 levels, keep their label. `origin` places `blob` in `image`.
-pub(super) fn refine_boundary(
-    blob: &mut GrayImage,
+/// Each band pixel's colour I is compared with the local background colour B (the mean of
+/// full-resolution pixels outside the band and outside the blob, within `window` px) and the
+/// local object colour F (likewise inside the blob): the pixel is object when I is nearer F.
+/// For a mixed edge pixel, I = (1 − a)B + aF, this holds when the object covers at least half
+/// of the pixel (a ≥ ½): the mask's own definition (a pixel is object when its centre is inside
+/// the object's projection) for edges that are locally straight, whichever background cluster
+/// the mixture happens to resemble. A colour off that line (a dark side face seen edge-on) goes
+/// to the nearer reference. A band pixel without both references, or where
+/// F and B differ by less than 12 levels, takes its parent's label. Returns the mask of the
+/// full-resolution window (origin `2 × origin`) that the coarse window covers.
+pub(super) fn full_resolution(
+    blob: &GrayImage,
     image: &RgbImage,
     origin: (u32, u32),
     band: u8,
     window: u32,
-) {
+) -> GrayImage {
     let inner = imageproc::morphology::erode(blob, Norm::LInf, band);
     let outer = imageproc::morphology::dilate(blob, Norm::LInf, band);
-    let (w, h) = blob.dimensions();
-    let colour = |u: u32, v: u32| image.get_pixel(u + origin.0, v + origin.1).0.map(f32::from);
-    let mut decided = Vec::new();
-    for v in 0..h {
-        for u in 0..w {
-            if outer.get_pixel(u, v).0[0] == 0 || inner.get_pixel(u, v).0[0] != 0 {
-                continue;
-            }
-            let (mut f, mut nf, mut b, mut nb) = ([0.0f32; 3], 0.0f32, [0.0f32; 3], 0.0f32);
-            for y in v.saturating_sub(window)..(v + window + 1).min(h) {
-                for x in u.saturating_sub(window)..(u + window + 1).min(w) {
-                    if inner.get_pixel(x, y).0[0] != 0 {
-                        let c = colour(x, y);
-                        (0..3).for_each(|k| f[k] += c[k]);
-                        nf += 1.0;
-                    } else if outer.get_pixel(x, y).0[0] == 0 {
-                        let c = colour(x, y);
-                        (0..3).for_each(|k| b[k] += c[k]);
-                        nb += 1.0;
-                    }
-                }
-            }
-            if nf == 0.0 || nb == 0.0 {
-                continue;
-            }
-            let (f, b) = (f.map(|x| x / nf), b.map(|x| x / nb));
-            let fb: [f32; 3] = std::array::from_fn(|k| f[k] - b[k]);
-            let len2 = fb.iter().map(|x| x * x).sum::<f32>();
-            if len2 < 144.0 {
-                continue;
-            }
-            let c = colour(u, v);
-            let t = (0..3).map(|k| (c[k] - b[k]) * fb[k]).sum::<f32>() / len2;
-            decided.push((u, v, t >= 0.5));
+    let (fw, fh) = (
+        (2 * blob.width()).min(image.width() - 2 * origin.0),
+        (2 * blob.height()).min(image.height() - 2 * origin.1),
+    );
+    // per full-resolution pixel of the window: 2 inside (reference F), 0 outside (reference B),
+    // 1 in the band
+    let class = |u: u32, v: u32| -> u8 {
+        let (cu, cv) = (u / 2, v / 2);
+        if inner.get_pixel(cu, cv).0[0] != 0 {
+            2
+        } else if outer.get_pixel(cu, cv).0[0] == 0 {
+            0
+        } else {
+            1
+        }
+    };
+    let mut classes = vec![0u8; (fw * fh) as usize];
+    for v in 0..fh {
+        let row = &mut classes[(v * fw) as usize..((v + 1) * fw) as usize];
+        for (u, c) in row.iter_mut().enumerate() {
+            *c = class(u as u32, v);
         }
     }
-    for (u, v, object) in decided {
-        blob.put_pixel(u, v, Luma([if object { 255 } else { 0 }]));
+    let at = |u: u32, v: u32| classes[(v * fw + u) as usize];
+    let colour = |u: u32, v: u32| {
+        image
+            .get_pixel(u + 2 * origin.0, v + 2 * origin.1)
+            .0
+            .map(f32::from)
+    };
+    let mut out = GrayImage::new(fw, fh);
+    let out_raw: &mut [u8] = &mut out;
+    for v in 0..fh {
+        for u in 0..fw {
+            let object = match at(u, v) {
+                2 => true,
+                0 => false,
+                _ => {
+                    let parent = blob.get_pixel(u / 2, v / 2).0[0] != 0;
+                    mixture_decision(u, v, (fw, fh), window, &at, &colour).unwrap_or(parent)
+                }
+            };
+            if object {
+                out_raw[(v * fw + u) as usize] = 255;
+            }
+        }
     }
+    out
+}
+
+/// Whether the colour at (u, v) lies past the midpoint from the local background mean to the
+/// local object mean (see [`full_resolution`]); `None` without usable references.
+fn mixture_decision(
+    u: u32,
+    v: u32,
+    (w, h): (u32, u32),
+    window: u32,
+    class: &impl Fn(u32, u32) -> u8,
+    colour: &impl Fn(u32, u32) -> [f32; 3],
+) -> Option<bool> {
+    let (mut f, mut nf, mut b, mut nb) = ([0.0f32; 3], 0.0f32, [0.0f32; 3], 0.0f32);
+    for y in v.saturating_sub(window)..(v + window + 1).min(h) {
+        for x in u.saturating_sub(window)..(u + window + 1).min(w) {
+            match class(x, y) {
+                2 => {
+                    let c = colour(x, y);
+                    (0..3).for_each(|k| f[k] += c[k]);
+                    nf += 1.0;
+                }
+                0 => {
+                    let c = colour(x, y);
+                    (0..3).for_each(|k| b[k] += c[k]);
+                    nb += 1.0;
+                }
+                _ => {}
+            }
+        }
+    }
+    if nf == 0.0 || nb == 0.0 {
+        return None;
+    }
+    let (f, b) = (f.map(|x| x / nf), b.map(|x| x / nb));
+    let fb: [f32; 3] = std::array::from_fn(|k| f[k] - b[k]);
+    let len2 = fb.iter().map(|x| x * x).sum::<f32>();
+    if len2 < 144.0 {
+        return None;
+    }
+    let c = colour(u, v);
+    let to_f = (0..3).map(|k| (c[k] - f[k]).powi(2)).sum::<f32>();
+    let to_b = (0..3).map(|k| (c[k] - b[k]).powi(2)).sum::<f32>();
+    Some(to_f <= to_b)
+}
+
+/// The image at half resolution, each pixel the mean of a 2 × 2 block (odd edges dropped).
+pub(super) fn half_resolution(image: &RgbImage) -> RgbImage {
+    let (w, h) = (image.width() / 2, image.height() / 2);
+    let stride = image.width() as usize * 3;
+    let mut out = vec![0u8; (w * h * 3) as usize];
+    for (v, row) in out.chunks_exact_mut(w as usize * 3).enumerate() {
+        let top = &image.as_raw()[2 * v * stride..2 * v * stride + stride];
+        let bottom = &image.as_raw()[(2 * v + 1) * stride..(2 * v + 2) * stride];
+        for (u, px) in row.chunks_exact_mut(3).enumerate() {
+            let (a, b) = (&top[6 * u..6 * u + 6], &bottom[6 * u..6 * u + 6]);
+            for c in 0..3 {
+                let sum = a[c] as u16 + a[c + 3] as u16 + b[c] as u16 + b[c + 3] as u16;
+                px[c] = ((sum + 2) / 4) as u8;
+            }
+        }
+    }
+    RgbImage::from_raw(w, h, out).expect("w × h pixels")
 }

@@ -42,7 +42,7 @@ mod clean;
 use background::{
     background_distance, border_samples, colour_model, distance_image, mark_support, D_SCALE,
 };
-use clean::{fill_holes, largest_label, object_window, refine_boundary};
+use clean::{fill_holes, full_resolution, half_resolution, largest_label, object_window};
 use image::{GrayImage, Luma, RgbImage};
 use imageproc::distance_transform::Norm;
 use imageproc::region_labelling::{connected_components, Connectivity};
@@ -94,7 +94,9 @@ pub struct Silhouette {
 /// Why no usable silhouette came out of an image.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SilhouetteError {
-    #[error("the silhouette is empty: no object found in the image")]
+    #[error(
+        "the silhouette is empty: no object found in the image (or it fills the image border)"
+    )]
     Empty,
     #[error(
         "the silhouette touches the image border (the object is not wholly in view): box {0:?}"
@@ -122,7 +124,8 @@ pub struct SegmentOptions {
     pub shadow_min_brightness: f32,
     /// Holes smaller than this fraction of the silhouette's area are always filled.
     pub small_hole_fraction: f64,
-    /// Half-width (px) of the band around the boundary decided by colour mixture; 0 disables.
+    /// Half-width, in half-resolution pixels, of the band around the coarse boundary whose
+    /// full-resolution pixels are decided by colour mixture (at least 1).
     pub boundary_band: u8,
 }
 
@@ -132,17 +135,18 @@ impl Default for SegmentOptions {
             border: 6,
             clusters: 8,
             open_radius: 1,
-            close_radius: 2,
+            close_radius: 1,
             min_threshold: 5.0,
             shadow_min_brightness: 0.3,
             small_hole_fraction: 0.02,
-            boundary_band: 2,
+            boundary_band: 1,
         }
     }
 }
 
-/// Bounding box and area of the 255 pixels of `mask`, or `None` when there are none.
+/// Bounding box and area of the object pixels (≥ 128) of `mask`, or `None` when there are none.
 fn extent(mask: &GrayImage) -> Option<(PixelBox, u64)> {
+    let w = mask.width() as usize;
     let (mut b, mut area) = (
         PixelBox {
             umin: u32::MAX,
@@ -152,14 +156,16 @@ fn extent(mask: &GrayImage) -> Option<(PixelBox, u64)> {
         },
         0u64,
     );
-    for (u, v, p) in mask.enumerate_pixels() {
-        if p.0[0] >= 128 {
-            area += 1;
-            b.umin = b.umin.min(u);
-            b.vmin = b.vmin.min(v);
-            b.umax = b.umax.max(u);
-            b.vmax = b.vmax.max(v);
-        }
+    for (v, row) in mask.as_raw().chunks_exact(w).enumerate() {
+        let Some(first) = row.iter().position(|&p| p >= 128) else {
+            continue;
+        };
+        let last = row.iter().rposition(|&p| p >= 128).expect("a first exists");
+        area += row[first..=last].iter().filter(|&&p| p >= 128).count() as u64;
+        b.umin = b.umin.min(first as u32);
+        b.umax = b.umax.max(last as u32);
+        b.vmin = b.vmin.min(v as u32);
+        b.vmax = v as u32;
     }
     (area > 0).then_some((b, area))
 }
@@ -196,15 +202,22 @@ pub fn segment(image: &RgbImage, opts: &SegmentOptions) -> Result<Silhouette, Si
     if w < 16 || h < 16 {
         return Err(SilhouetteError::TooSmall(w, h));
     }
-    let (positions, colours) = border_samples(image, opts.border);
+    let half = half_resolution(image);
+    let (positions, colours) = border_samples(&half, opts.border.div_ceil(2));
     let (mut model, assign) = colour_model(&colours, opts.clusters);
-    mark_support(&mut model, &assign, &positions, h);
+    mark_support(&mut model, &assign, &positions, half.height());
     // An object that reaches the border lends its own colours to the background model, and
     // its silhouette then stops short of the border. Clusters whose colour is the object's and
     // whose border pixels lie next to the silhouette are such colours: drop them and segment
     // again (a few rounds, as the silhouette grows toward other such clusters), which then
     // reports the object as touching the border.
-    let mut silhouette = segment_with(image, &model, &assign, &positions, opts)?;
+    let mut silhouette = match segment_with(image, &half, &model, &assign, &positions, opts) {
+        Ok(s) => s,
+        Err(SilhouetteError::Empty) => {
+            return Err(cut_object(image, &half, &model, &assign, &positions, opts))
+        }
+        Err(e) => return Err(e),
+    };
     let mut assign = assign;
     for _ in 0..4 {
         let suspect =
@@ -212,23 +225,15 @@ pub fn segment(image: &RgbImage, opts: &SegmentOptions) -> Result<Silhouette, Si
         if suspect.is_empty() {
             break;
         }
-        let mut renumber = vec![usize::MAX; model.len()];
-        let mut kept = Vec::new();
-        for (c, k) in model.iter().enumerate() {
-            if !suspect.contains(&c) {
-                renumber[c] = kept.len();
-                kept.push(*k);
-            }
-        }
+        let (kept, reassigned) = without_clusters(&model, &assign, &suspect);
         if kept.is_empty() {
             return Err(SilhouetteError::TouchesBorder(silhouette.bbox.to_array()));
         }
-        assign = assign
-            .iter()
-            .map(|&a| if a == usize::MAX { a } else { renumber[a] })
-            .collect();
-        model = kept;
-        silhouette = segment_with(image, &model, &assign, &positions, opts)?;
+        (model, assign) = (kept, reassigned);
+        silhouette = match segment_with(image, &half, &model, &assign, &positions, opts) {
+            Ok(s) => s,
+            Err(_) => return Err(SilhouetteError::TouchesBorder(silhouette.bbox.to_array())),
+        };
     }
     // A silhouette that reaches into the border band has lent its colours to the background
     // model there: the object is not safely inside the image.
@@ -238,8 +243,79 @@ pub fn segment(image: &RgbImage, opts: &SegmentOptions) -> Result<Silhouette, Si
     Ok(silhouette)
 }
 
+/// Why nothing was found: an object cut by the border whose colours took over the background
+/// model (then `TouchesBorder`), or really nothing (`Empty`).
+///
+/// A cut object shows on the border as one short run of its own colours. Each cluster whose
+/// border samples all lie within one arc of at most a quarter of the perimeter is left out of
+/// the model in turn; if that reveals a silhouette reaching the border band, the object touches
+/// the border. Background surrounds the object and runs along much of the border (the sky band
+/// of a low view covers the top edge, a wall shows on both sides), so it is not left out.
+fn cut_object(
+    image: &RgbImage,
+    half: &RgbImage,
+    model: &[background::Cluster],
+    assign: &[usize],
+    positions: &[(u32, u32)],
+    opts: &SegmentOptions,
+) -> SilhouetteError {
+    let (w, h) = half.dimensions();
+    let perimeter = 2.0 * (w + h) as f64;
+    // position along the perimeter: top edge, right edge, bottom edge, left edge
+    let along = |&(u, v): &(u32, u32)| -> f64 {
+        let (u, v) = (u as f64, v as f64);
+        let d = [v, w as f64 - 1.0 - u, h as f64 - 1.0 - v, u];
+        let edge = (0..4)
+            .min_by(|&a, &b| d[a].total_cmp(&d[b]))
+            .expect("four edges");
+        match edge {
+            0 => u,
+            1 => w as f64 + v,
+            2 => (w + h) as f64 + (w as f64 - u),
+            _ => (2 * w + h) as f64 + (h as f64 - v),
+        }
+    };
+    let compact: Vec<usize> = (0..model.len())
+        .filter(|&c| {
+            let mut t: Vec<f64> = positions
+                .iter()
+                .zip(assign)
+                .filter(|(_, &a)| a == c)
+                .map(|(p, _)| along(p))
+                .collect();
+            t.sort_by(f64::total_cmp);
+            let mut gap =
+                perimeter - t.last().copied().unwrap_or(0.0) + t.first().copied().unwrap_or(0.0);
+            for pair in t.windows(2) {
+                gap = gap.max(pair[1] - pair[0]);
+            }
+            t.len() >= 2 && gap >= 0.75 * perimeter
+        })
+        .collect();
+    // each compact cluster alone, then all of them (a cut object may show several shades)
+    let mut trials: Vec<Vec<usize>> = compact.iter().map(|&c| vec![c]).collect();
+    if compact.len() > 1 {
+        trials.push(compact.clone());
+    }
+    for drop in trials {
+        let (kept, reassigned) = without_clusters(model, assign, &drop);
+        if kept.is_empty() {
+            continue;
+        }
+        match segment_with(image, half, &kept, &reassigned, positions, opts) {
+            Err(e @ SilhouetteError::TouchesBorder(_)) => return e,
+            Ok(s) if s.bbox.margin(image.width(), image.height()) < opts.border + 4 => {
+                return SilhouetteError::TouchesBorder(s.bbox.to_array())
+            }
+            _ => {}
+        }
+    }
+    SilhouetteError::Empty
+}
+
 /// Indices of background clusters that look like the object of `first` and whose border
-/// samples lie within 4 % of the image diagonal of its bounding box.
+/// samples (at `positions`, half-resolution pixels) lie within 4 % of the image diagonal of its
+/// bounding box.
 fn object_coloured_clusters(
     image: &RgbImage,
     first: &Silhouette,
@@ -251,7 +327,9 @@ fn object_coloured_clusters(
     let (w, h) = image.dimensions();
     let reach = 0.04 * ((w as f64).powi(2) + (h as f64).powi(2)).sqrt();
     let b = first.bbox;
+    // border sample positions are in half-resolution pixels
     let near = |&(u, v): &(u32, u32)| {
+        let (u, v) = (2 * u, 2 * v);
         let du = (b.umin as f64 - u as f64)
             .max(u as f64 - b.umax as f64)
             .max(0.0);
@@ -287,65 +365,77 @@ fn object_coloured_clusters(
             background_distance(model[c].mean(), &object, opts.shadow_min_brightness) < 2.0
                 && background_distance(
                     model[c].mean(),
-                    &without(model, c),
+                    &without_clusters(model, &[], &[c]).0,
                     opts.shadow_min_brightness,
                 ) > first.threshold
         })
         .collect()
 }
 
-fn without(model: &[background::Cluster], c: usize) -> Vec<background::Cluster> {
-    model
+/// The model without the clusters in `drop`, and the samples' cluster indices renumbered
+/// (`usize::MAX` for samples of dropped clusters).
+fn without_clusters(
+    model: &[background::Cluster],
+    assign: &[usize],
+    drop: &[usize],
+) -> (Vec<background::Cluster>, Vec<usize>) {
+    let mut renumber = vec![usize::MAX; model.len()];
+    let mut kept = Vec::new();
+    for (k, m) in model.iter().enumerate() {
+        if !drop.contains(&k) {
+            renumber[k] = kept.len();
+            kept.push(*m);
+        }
+    }
+    let reassigned = assign
         .iter()
-        .enumerate()
-        .filter(|&(k, _)| k != c)
-        .map(|(_, m)| *m)
-        .collect()
+        .map(|&a| if a == usize::MAX { a } else { renumber[a] })
+        .collect();
+    (kept, reassigned)
 }
 
-/// Segmentation of `image` against the background colour model `model`.
+/// Segmentation against the background colour model `model` (of the half-resolution image
+/// `half`; `assign` and `positions` are its border samples), completed at the resolution of
+/// `image`.
 fn segment_with(
     image: &RgbImage,
+    half: &RgbImage,
     model: &[background::Cluster],
     assign: &[usize],
     positions: &[(u32, u32)],
     opts: &SegmentOptions,
 ) -> Result<Silhouette, SilhouetteError> {
     let (w, h) = image.dimensions();
-    let dist = distance_image(image, model, assign, positions, opts.shadow_min_brightness);
+    let mut dist = distance_image(half, model, assign, positions, opts.shadow_min_brightness);
     // Otsu on d clamped at 3 × min_threshold: a strongly coloured object would otherwise form
-    // modes of its own (lit and shaded sides) and the threshold would split the object.
+    // modes of its own (lit and shaded sides) and the threshold would split the object. Values
+    // above the clamp play no further part.
     let cap = (3.0 * opts.min_threshold * D_SCALE).min(255.0) as u8;
-    let clamped = GrayImage::from_fn(w, h, |u, v| Luma([dist.get_pixel(u, v).0[0].min(cap)]));
-    let level = imageproc::contrast::otsu_level(&clamped).max((opts.min_threshold * D_SCALE) as u8);
+    dist.iter_mut().for_each(|d| *d = (*d).min(cap));
+    let level = imageproc::contrast::otsu_level(&dist).max((opts.min_threshold * D_SCALE) as u8);
     let threshold = level as f32 / D_SCALE;
     let binary =
         imageproc::contrast::threshold(&dist, level, imageproc::contrast::ThresholdType::Binary);
-    let pad = 4 * (opts.open_radius as u32 + opts.close_radius as u32) + 8;
+    let pad =
+        2 * (opts.open_radius as u32 + opts.close_radius as u32 + opts.boundary_band as u32) + 6;
     let (u0, v0, u1, v1) = object_window(&binary, pad).ok_or(SilhouetteError::Empty)?;
     let mut crop = image::imageops::crop_imm(&binary, u0, v0, u1 - u0, v1 - v0).to_image();
     if opts.open_radius > 0 {
-        imageproc::morphology::open_mut(&mut crop, Norm::L2, opts.open_radius);
+        imageproc::morphology::open_mut(&mut crop, Norm::LInf, opts.open_radius);
     }
     if opts.close_radius > 0 {
-        imageproc::morphology::close_mut(&mut crop, Norm::L2, opts.close_radius);
+        imageproc::morphology::close_mut(&mut crop, Norm::LInf, opts.close_radius);
     }
     let labels = connected_components(&crop, Connectivity::Eight, Luma([0u8]));
     let best = largest_label(&labels).ok_or(SilhouetteError::Empty)?;
-    let mut blob = GrayImage::from_fn(crop.width(), crop.height(), |u, v| {
-        Luma([if labels.get_pixel(u, v).0[0] == best {
-            255
-        } else {
-            0
-        }])
-    });
-    fill_holes(&mut blob, &dist, (u0, v0), level, opts.small_hole_fraction);
-    if opts.boundary_band > 0 {
-        let window = 2 * opts.boundary_band as u32 + 2;
-        refine_boundary(&mut blob, image, (u0, v0), opts.boundary_band, window);
+    for (p, l) in crop.pixels_mut().zip(labels.pixels()) {
+        p.0[0] = if l.0[0] == best { 255 } else { 0 };
     }
+    fill_holes(&mut crop, &dist, (u0, v0), level, opts.small_hole_fraction);
+    let window = 2 * opts.boundary_band as u32 + 3;
+    let full = full_resolution(&crop, image, (u0, v0), opts.boundary_band.max(1), window);
     let mut mask = GrayImage::new(w, h);
-    image::imageops::replace(&mut mask, &blob, u0 as i64, v0 as i64);
+    image::imageops::replace(&mut mask, &full, 2 * u0 as i64, 2 * v0 as i64);
     checked(mask, threshold)
 }
 
@@ -424,7 +514,9 @@ mod tests {
     fn an_object_cut_by_the_border_is_reported() {
         let scene = Scene::new(&builtin::bottle(), SceneStyle::default());
         let i = Intrinsics::from_vertical_fov(320, 240, 40f64.to_radians());
-        let cam = Camera::look_at(i, Vec3::new(0.0, -0.12, 0.05), Vec3::new(0.0, 0.0, 0.05));
+        // looking past the bottle, which stands half out of the view on the left
+        let cam = Camera::look_at(i, Vec3::new(0.0, -0.25, 0.12), Vec3::new(0.13, 0.0, 0.04));
+        assert!(cam.project(&Vec3::new(0.0, 0.0, 0.05)).unwrap().x < 10.0);
         let v = render(&scene, &cam, 1);
         let r = segment(&v.image, &SegmentOptions::default());
         assert!(

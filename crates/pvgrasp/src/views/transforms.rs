@@ -120,7 +120,7 @@ impl PartialIntrinsics {
         let [fl_x, fl_y, cx, cy, w, h, k1, k2, k3, p1, p2, angle_x] = self.values;
         let dim = |v: Option<f64>, key: &str| -> Result<u32, FieldError> {
             let x = v.ok_or_else(|| err(format!("`{key}` (image size in pixels) is missing")))?;
-            if x < 1.0 || x > 65535.0 || x.fract() != 0.0 {
+            if !(1.0..=65535.0).contains(&x) || x.fract() != 0.0 {
                 return Err(err(format!(
                     "`{key}` = {x} is not a positive whole number of pixels"
                 )));
