@@ -246,3 +246,54 @@ pub fn fast_png<W: std::io::Write>(w: W) -> image::codecs::png::PngEncoder<W> {
         image::codecs::png::FilterType::Adaptive,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Intrinsics;
+    use crate::Vec3;
+
+    #[test]
+    fn pose_noise_turns_each_camera_by_the_angle_about_its_centre() {
+        let i = Intrinsics::from_vertical_fov(320, 240, 0.7);
+        let cam = Camera::look_at(i, Vec3::new(0.2, -0.1, 0.15), Vec3::zeros());
+        let mut rng = SplitMix64::new(1);
+        for _ in 0..20 {
+            let p = perturb_pose(&cam, 0.5f64.to_radians(), &mut rng);
+            let angle = p
+                .world_to_camera
+                .rotation
+                .angle_to(&cam.world_to_camera.rotation);
+            assert!((angle - 0.5f64.to_radians()).abs() < 1e-9);
+            assert!((p.centre() - cam.centre()).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn silhouette_noise_moves_the_border_by_at_most_its_amplitude() {
+        let mut mask = GrayImage::new(200, 160);
+        for (u, v, p) in mask.enumerate_pixels_mut() {
+            let (x, y) = (u as f64 - 100.0, v as f64 - 80.0);
+            if x * x / 3600.0 + y * y / 1600.0 < 1.0 {
+                p.0[0] = 255;
+            }
+        }
+        let noisy = noisy_mask(&mask, 0.02, 3);
+        assert_ne!(noisy, mask);
+        let s = crate::silhouette::from_mask(&mask).unwrap();
+        let b = s.bbox;
+        let diag = (((b.umax - b.umin) as f64).powi(2) + ((b.vmax - b.vmin) as f64).powi(2)).sqrt();
+        use imageproc::distance_transform::euclidean_squared_distance_transform as edt;
+        let to_object = edt(&mask);
+        let inverse = GrayImage::from_fn(200, 160, |u, v| Luma([255 - mask.get_pixel(u, v).0[0]]));
+        let to_background = edt(&inverse);
+        for (u, v, p) in noisy.enumerate_pixels() {
+            if p.0[0] != mask.get_pixel(u, v).0[0] {
+                let d = to_object.get_pixel(u, v).0[0]
+                    .max(to_background.get_pixel(u, v).0[0])
+                    .sqrt();
+                assert!(d <= 0.02 * diag + 1.5, "pixel ({u}, {v}) moved {d} px");
+            }
+        }
+    }
+}

@@ -29,9 +29,11 @@ pub(super) fn object_window(binary: &GrayImage, pad: u32) -> Option<(u32, u32, u
     let (w, h) = binary.dimensions();
     let (pw, ph) = (w.div_ceil(F), h.div_ceil(F));
     let mut pooled = GrayImage::new(pw, ph);
-    for (u, v, p) in binary.enumerate_pixels() {
-        if p.0[0] != 0 {
-            pooled.put_pixel(u / F, v / F, Luma([255]));
+    let pooled_raw: &mut [u8] = &mut pooled;
+    for (v, row) in binary.as_raw().chunks_exact(w as usize).enumerate() {
+        let target = &mut pooled_raw[(v / F as usize) * pw as usize..][..pw as usize];
+        for (u, &p) in row.iter().enumerate() {
+            target[u / F as usize] |= p;
         }
     }
     let labels = connected_components(&pooled, Connectivity::Eight, Luma([0u8]));
@@ -128,26 +130,23 @@ pub(super) fn full_resolution(
         (2 * blob.width()).min(image.width() - 2 * origin.0),
         (2 * blob.height()).min(image.height() - 2 * origin.1),
     );
-    // per full-resolution pixel of the window: 2 inside (reference F), 0 outside (reference B),
-    // 1 in the band
-    let class = |u: u32, v: u32| -> u8 {
-        let (cu, cv) = (u / 2, v / 2);
-        if inner.get_pixel(cu, cv).0[0] != 0 {
-            2
-        } else if outer.get_pixel(cu, cv).0[0] == 0 {
-            0
-        } else {
-            1
-        }
-    };
-    let mut classes = vec![0u8; (fw * fh) as usize];
-    for v in 0..fh {
-        let row = &mut classes[(v * fw) as usize..((v + 1) * fw) as usize];
-        for (u, c) in row.iter_mut().enumerate() {
-            *c = class(u as u32, v);
-        }
-    }
-    let at = |u: u32, v: u32| classes[(v * fw + u) as usize];
+    // per coarse pixel: 2 inside (reference F), 0 outside (reference B), 1 in the band
+    let coarse: Vec<u8> = inner
+        .as_raw()
+        .iter()
+        .zip(outer.as_raw())
+        .map(|(&i, &o)| {
+            if i != 0 {
+                2
+            } else if o == 0 {
+                0
+            } else {
+                1
+            }
+        })
+        .collect();
+    let cw = blob.width();
+    let at = |u: u32, v: u32| coarse[((v / 2) * cw + u / 2) as usize];
     let colour = |u: u32, v: u32| {
         image
             .get_pixel(u + 2 * origin.0, v + 2 * origin.1)
@@ -157,17 +156,19 @@ pub(super) fn full_resolution(
     let mut out = GrayImage::new(fw, fh);
     let out_raw: &mut [u8] = &mut out;
     for v in 0..fh {
-        for u in 0..fw {
+        let row = &mut out_raw[(v * fw) as usize..((v + 1) * fw) as usize];
+        for (u, o) in row.iter_mut().enumerate() {
+            let u = u as u32;
             let object = match at(u, v) {
                 2 => true,
                 0 => false,
                 _ => {
-                    let parent = blob.get_pixel(u / 2, v / 2).0[0] != 0;
+                    let parent = blob.as_raw()[((v / 2) * cw + u / 2) as usize] != 0;
                     mixture_decision(u, v, (fw, fh), window, &at, &colour).unwrap_or(parent)
                 }
             };
             if object {
-                out_raw[(v * fw + u) as usize] = 255;
+                *o = 255;
             }
         }
     }
