@@ -61,8 +61,9 @@ pub fn value_noise_3d(x: f64, y: f64, z: f64, seed: u64) -> f64 {
 pub struct TableTexture {
     width: usize,
     height: usize,
-    /// Albedo × 255 per channel, 8 bits (the fourth byte pads to 4-byte texels).
-    texels: Vec<[u8; 4]>,
+    /// Per texel, 8 bits each: the weight w of the grid lines' colour against the mat's, and
+    /// the grain brightness g mapped from [0.8, 1.1]; the albedo is (mat + w (line − mat)) g.
+    texels: Vec<[u8; 2]>,
 }
 
 fn line_weight(coord: f64, spacing: f64, half_width: f64) -> f64 {
@@ -75,7 +76,7 @@ impl TableTexture {
     pub fn new() -> Self {
         let width = (2.0 * TABLE_HALF[0] / TEXEL) as usize + 1;
         let height = (2.0 * TABLE_HALF[1] / TEXEL) as usize + 1;
-        let mut texels = vec![[0u8; 4]; width * height];
+        let mut texels = vec![[0u8; 2]; width * height];
         texels.iter_mut().enumerate().for_each(|(k, t)| {
             let x = (k % width) as f64 * TEXEL - TABLE_HALF[0];
             let y = (k / width) as f64 * TEXEL - TABLE_HALF[1];
@@ -84,10 +85,8 @@ impl TableTexture {
             let w = fine.max(coarse) as f32;
             let grain = 0.88 + 0.16 * value_noise_2d(x / 0.003, y / 0.003, 11) as f32;
             let blotch = 0.92 + 0.12 * value_noise_2d(x / 0.04, y / 0.04, 12) as f32;
-            for c in 0..3 {
-                let albedo = (MAT_ALBEDO[c] * (1.0 - w) + LINE_ALBEDO[c] * w) * grain * blotch;
-                t[c] = (albedo * 255.0 + 0.5).clamp(0.0, 255.0) as u8;
-            }
+            t[0] = (w * 255.0 + 0.5) as u8;
+            t[1] = (((grain * blotch - 0.8) / 0.3).clamp(0.0, 1.0) * 255.0 + 0.5) as u8;
         });
         Self {
             width,
@@ -108,12 +107,15 @@ impl TableTexture {
         let (tx, ty) = ((fx - i as f64) as f32, (fy - j as f64) as f32);
         let at = |i: usize, j: usize| self.texels[j * self.width + i].map(f32::from);
         let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
-        let mut out = [0.0; 3];
-        for k in 0..3 {
+        let bilinear = |k: usize| {
             let top = a[k] + tx * (b[k] - a[k]);
             let bottom = c[k] + tx * (d[k] - c[k]);
-            out[k] = (top + ty * (bottom - top)) * (1.0 / 255.0);
-        }
+            (top + ty * (bottom - top)) * (1.0 / 255.0)
+        };
+        let (line, grain) = (bilinear(0), 0.8 + 0.3 * bilinear(1));
+        let out: [f32; 3] = std::array::from_fn(|k| {
+            (MAT_ALBEDO[k] + line * (LINE_ALBEDO[k] - MAT_ALBEDO[k])) * grain
+        });
         Some(out)
     }
 }

@@ -104,7 +104,7 @@ fn corner_normals(mesh: &Mesh) -> Vec<[Vec3; 3]> {
 impl Scene {
     /// Prepares `mesh` (m, world frame) for rendering in `style`.
     pub fn new(mesh: &Mesh, style: SceneStyle) -> Self {
-        let shadow = ShadowMap::new(mesh, style.toward_light, 1024);
+        let shadow = ShadowMap::new(mesh, style.toward_light, 512);
         Self {
             vertices: mesh.vertices.clone(),
             triangles: mesh.triangles.clone(),

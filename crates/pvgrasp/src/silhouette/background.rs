@@ -295,31 +295,40 @@ fn grow_region(
 ) -> (GrayImage, (u32, u32, u32, u32)) {
     let (w, h) = image.dimensions();
     let mut region = GrayImage::new(w, h);
-    let mut queue: Vec<(u32, u32)> = Vec::new();
+    let pixels = image.as_raw();
+    let reached: &mut [u8] = &mut region;
+    let mut queue: Vec<u32> = Vec::new();
     for (&a, &(u, v)) in assign.iter().zip(positions) {
-        if a == c && region.get_pixel(u, v).0[0] == 0 {
-            region.put_pixel(u, v, image::Luma([255]));
-            queue.push((u, v));
+        let k = (v * w + u) as usize;
+        if a == c && reached[k] == 0 {
+            reached[k] = 255;
+            queue.push(k as u32);
         }
     }
     let mut bbox = (u32::MAX, u32::MAX, 0, 0);
-    while let Some((u, v)) = queue.pop() {
+    while let Some(k) = queue.pop() {
+        let (u, v) = (k % w, k / w);
         bbox = (bbox.0.min(u), bbox.1.min(v), bbox.2.max(u), bbox.3.max(v));
-        let neighbours = [
-            (u.wrapping_sub(1), v),
-            (u + 1, v),
-            (u, v.wrapping_sub(1)),
-            (u, v + 1),
-        ];
-        for (x, y) in neighbours {
-            if x < w
-                && y < h
-                && region.get_pixel(x, y).0[0] == 0
-                && lut.get(image.get_pixel(x, y).0) < DISTANT_GROW
+        let mut visit = |n: u32| {
+            let n = n as usize;
+            if reached[n] == 0
+                && lut.get([pixels[3 * n], pixels[3 * n + 1], pixels[3 * n + 2]]) < DISTANT_GROW
             {
-                region.put_pixel(x, y, image::Luma([255]));
-                queue.push((x, y));
+                reached[n] = 255;
+                queue.push(n as u32);
             }
+        };
+        if u > 0 {
+            visit(k - 1);
+        }
+        if u + 1 < w {
+            visit(k + 1);
+        }
+        if v > 0 {
+            visit(k - w);
+        }
+        if v + 1 < h {
+            visit(k + w);
         }
     }
     if bbox.0 == u32::MAX {

@@ -155,20 +155,19 @@ pub(super) fn full_resolution(
     };
     let mut out = GrayImage::new(fw, fh);
     let out_raw: &mut [u8] = &mut out;
-    for v in 0..fh {
-        let row = &mut out_raw[(v * fw) as usize..((v + 1) * fw) as usize];
-        for (u, o) in row.iter_mut().enumerate() {
-            let u = u as u32;
-            let object = match at(u, v) {
-                2 => true,
-                0 => false,
-                _ => {
-                    let parent = blob.as_raw()[((v / 2) * cw + u / 2) as usize] != 0;
-                    mixture_decision(u, v, (fw, fh), window, &at, &colour).unwrap_or(parent)
+    for (k, &c) in coarse.iter().enumerate() {
+        if c == 0 {
+            continue;
+        }
+        let (cu, cv) = (k as u32 % cw, k as u32 / cw);
+        let parent = blob.as_raw()[k] != 0;
+        for v in 2 * cv..(2 * cv + 2).min(fh) {
+            for u in 2 * cu..(2 * cu + 2).min(fw) {
+                let object = c == 2
+                    || mixture_decision(u, v, (fw, fh), window, &at, &colour).unwrap_or(parent);
+                if object {
+                    out_raw[(v * fw + u) as usize] = 255;
                 }
-            };
-            if object {
-                *o = 255;
             }
         }
     }

@@ -432,7 +432,7 @@ fn segment_with(
         p.0[0] = if l.0[0] == best { 255 } else { 0 };
     }
     fill_holes(&mut crop, &dist, (u0, v0), level, opts.small_hole_fraction);
-    let window = 2 * opts.boundary_band as u32 + 3;
+    let window = 2 * opts.boundary_band as u32 + 1;
     let full = full_resolution(&crop, image, (u0, v0), opts.boundary_band.max(1), window);
     let mut mask = GrayImage::new(w, h);
     image::imageops::replace(&mut mask, &full, 2 * u0 as i64, 2 * v0 as i64);
