@@ -63,41 +63,37 @@ fn benches(c: &mut Criterion) {
             })
         })
     });
-    let pngs: Vec<Vec<u8>> = shots
-        .iter()
-        .map(|s| {
-            let mut out = Vec::new();
-            s.image.write_with_encoder(fast_png(&mut out)).unwrap();
-            out
-        })
-        .collect();
-    g.bench_function("decode 13 PNG views 1280x960", |b| {
-        b.iter(|| {
-            pngs.iter()
-                .map(|p| image::load_from_memory(p).unwrap().to_rgb8())
-                .collect::<Vec<_>>()
-        })
+    let images: Vec<&image::RgbImage> = shots.iter().map(|s| &s.image).collect();
+    let pngs = encode_all(&images, |img, out| img.write_with_encoder(fast_png(out)));
+    let jpgs = encode_all(&images, |img, out| {
+        img.write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(out, 90))
     });
-    let jpgs: Vec<Vec<u8>> = shots
-        .iter()
-        .map(|s| {
-            let mut out = Vec::new();
-            s.image
-                .write_with_encoder(image::codecs::jpeg::JpegEncoder::new_with_quality(
-                    &mut out, 90,
-                ))
-                .unwrap();
-            out
-        })
-        .collect();
-    g.bench_function("decode 13 JPEG views 1280x960", |b| {
-        b.iter(|| {
-            jpgs.iter()
-                .map(|p| image::load_from_memory(p).unwrap().to_rgb8())
-                .collect::<Vec<_>>()
-        })
-    });
+    for (label, files) in [("PNG", &pngs), ("JPEG", &jpgs)] {
+        g.bench_function(format!("decode 13 {label} views 1280x960"), |b| {
+            b.iter(|| {
+                files
+                    .iter()
+                    .map(|p| image::load_from_memory(p).unwrap().to_rgb8())
+                    .collect::<Vec<_>>()
+            })
+        });
+    }
     g.finish();
+}
+
+/// Each image encoded in memory by `encode`.
+fn encode_all(
+    images: &[&image::RgbImage],
+    encode: impl Fn(&image::RgbImage, &mut Vec<u8>) -> image::ImageResult<()>,
+) -> Vec<Vec<u8>> {
+    images
+        .iter()
+        .map(|img| {
+            let mut out = Vec::new();
+            encode(img, &mut out).unwrap();
+            out
+        })
+        .collect()
 }
 
 criterion_group!(capture, benches);

@@ -25,9 +25,65 @@ fn alpha_cd(c: [f32; 3], mean: [f32; 3], inv_norm2: f32) -> (f32, f32) {
     (a, (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
 }
 
+/// The background as the image border shows it: every second pixel of a band along the
+/// border (positions and colours), the colour clusters of those samples, and each sample's
+/// cluster (`usize::MAX` for samples of clusters dropped or too small to keep).
+#[derive(Clone, Debug)]
+pub(super) struct BorderModel {
+    pub clusters: Vec<Cluster>,
+    pub assign: Vec<usize>,
+    pub positions: Vec<(u32, u32)>,
+}
+
+impl BorderModel {
+    /// The model of `image`'s border band of width `band`, with up to `k` clusters; clusters
+    /// seen on the lower half of the border are marked as the support surface.
+    pub fn new(image: &RgbImage, band: u32, k: usize) -> Self {
+        let (positions, colours) = border_samples(image, band);
+        let (mut clusters, assign) = colour_model(&colours, k);
+        mark_support(&mut clusters, &assign, &positions, image.height());
+        Self {
+            clusters,
+            assign,
+            positions,
+        }
+    }
+
+    /// The positions of the samples of cluster `c`.
+    pub fn samples_of(&self, c: usize) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.positions
+            .iter()
+            .zip(&self.assign)
+            .filter(move |(_, &a)| a == c)
+            .map(|(p, _)| *p)
+    }
+
+    /// The model without the clusters in `drop`, its samples' cluster indices renumbered.
+    pub fn without(&self, drop: &[usize]) -> Self {
+        let mut renumber = vec![usize::MAX; self.clusters.len()];
+        let mut clusters = Vec::new();
+        for (k, m) in self.clusters.iter().enumerate() {
+            if !drop.contains(&k) {
+                renumber[k] = clusters.len();
+                clusters.push(*m);
+            }
+        }
+        let assign = self
+            .assign
+            .iter()
+            .map(|&a| if a == usize::MAX { a } else { renumber[a] })
+            .collect();
+        Self {
+            clusters,
+            assign,
+            positions: self.positions.clone(),
+        }
+    }
+}
+
 /// Every second pixel of the band of width `border` along the image border: positions and
 /// colours.
-pub(super) fn border_samples(image: &RgbImage, border: u32) -> (Vec<(u32, u32)>, Vec<[f32; 3]>) {
+fn border_samples(image: &RgbImage, border: u32) -> (Vec<(u32, u32)>, Vec<[f32; 3]>) {
     let (w, h) = image.dimensions();
     let b = border.min(w / 4).min(h / 4).max(1);
     let (mut pos, mut col) = (Vec::new(), Vec::new());
@@ -146,12 +202,7 @@ impl Cluster {
 /// samples on the lower half of the border (bottom edge, and side edges below mid-height),
 /// where the camera, held upright above the table, sees the surface the object stands on.
 /// Walls, sky and other distant background do not receive the object's shadow.
-pub(super) fn mark_support(
-    model: &mut [Cluster],
-    assign: &[usize],
-    positions: &[(u32, u32)],
-    height: u32,
-) {
+fn mark_support(model: &mut [Cluster], assign: &[usize], positions: &[(u32, u32)], height: u32) {
     for (c, k) in model.iter_mut().enumerate() {
         let (mut n, mut low) = (0usize, 0usize);
         for (&a, &(_, v)) in assign.iter().zip(positions) {
@@ -239,13 +290,12 @@ const DISTANT_GROW: u8 = (2.5 * D_SCALE) as u8;
 /// pixels. Elsewhere only the support surface's clusters describe the background, so that a
 /// grey object standing on the table is not taken for a grey wall, nor a white one for the sky,
 /// unless it touches a region of that colour.
-pub(super) fn distance_image(
-    image: &RgbImage,
-    model: &[Cluster],
-    assign: &[usize],
-    positions: &[(u32, u32)],
-    shadow_min: f32,
-) -> GrayImage {
+pub(super) fn distance_image(image: &RgbImage, border: &BorderModel, shadow_min: f32) -> GrayImage {
+    let (model, assign, positions) = (
+        &border.clusters[..],
+        &border.assign[..],
+        &border.positions[..],
+    );
     let support: Vec<Cluster> = model
         .iter()
         .filter(|k| k.receives_shadow)

@@ -37,11 +37,11 @@
 //! only in a window around the object, found on a 4× pooled copy of the thresholded image.
 
 mod background;
+mod border;
 mod clean;
 
-use background::{
-    background_distance, border_samples, colour_model, distance_image, mark_support, D_SCALE,
-};
+use background::{distance_image, BorderModel, D_SCALE};
+use border::{cut_object, object_coloured_clusters};
 use clean::{fill_holes, full_resolution, half_resolution, largest_label, object_window};
 use image::{GrayImage, Luma, RgbImage};
 use imageproc::distance_transform::Norm;
@@ -203,34 +203,26 @@ pub fn segment(image: &RgbImage, opts: &SegmentOptions) -> Result<Silhouette, Si
         return Err(SilhouetteError::TooSmall(w, h));
     }
     let half = half_resolution(image);
-    let (positions, colours) = border_samples(&half, opts.border.div_ceil(2));
-    let (mut model, assign) = colour_model(&colours, opts.clusters);
-    mark_support(&mut model, &assign, &positions, half.height());
-    // An object that reaches the border lends its own colours to the background model, and
-    // its silhouette then stops short of the border. Clusters whose colour is the object's and
-    // whose border pixels lie next to the silhouette are such colours: drop them and segment
-    // again (a few rounds, as the silhouette grows toward other such clusters), which then
-    // reports the object as touching the border.
-    let mut silhouette = match segment_with(image, &half, &model, &assign, &positions, opts) {
+    let mut border = BorderModel::new(&half, opts.border.div_ceil(2), opts.clusters);
+    // Clusters whose colour is the object's and whose border pixels lie next to the silhouette
+    // are the object's own colours: drop them and segment again (a few rounds, as the
+    // silhouette grows toward other such clusters), which then reports the object as touching
+    // the border.
+    let mut silhouette = match segment_with(image, &half, &border, opts) {
         Ok(s) => s,
-        Err(SilhouetteError::Empty) => {
-            return Err(cut_object(image, &half, &model, &assign, &positions, opts))
-        }
+        Err(SilhouetteError::Empty) => return Err(cut_object(image, &half, &border, opts)),
         Err(e) => return Err(e),
     };
-    let mut assign = assign;
     for _ in 0..4 {
-        let suspect =
-            object_coloured_clusters(image, &silhouette, &model, &assign, &positions, opts);
+        let suspect = object_coloured_clusters(image, &silhouette, &border, opts);
         if suspect.is_empty() {
             break;
         }
-        let (kept, reassigned) = without_clusters(&model, &assign, &suspect);
-        if kept.is_empty() {
+        border = border.without(&suspect);
+        if border.clusters.is_empty() {
             return Err(SilhouetteError::TouchesBorder(silhouette.bbox.to_array()));
         }
-        (model, assign) = (kept, reassigned);
-        silhouette = match segment_with(image, &half, &model, &assign, &positions, opts) {
+        silhouette = match segment_with(image, &half, &border, opts) {
             Ok(s) => s,
             Err(_) => return Err(SilhouetteError::TouchesBorder(silhouette.bbox.to_array())),
         };
@@ -243,170 +235,16 @@ pub fn segment(image: &RgbImage, opts: &SegmentOptions) -> Result<Silhouette, Si
     Ok(silhouette)
 }
 
-/// Why nothing was found: an object cut by the border whose colours took over the background
-/// model (then `TouchesBorder`), or really nothing (`Empty`).
-///
-/// A cut object shows on the border as one short run of its own colours. Each cluster whose
-/// border samples all lie within one arc of at most a quarter of the perimeter is left out of
-/// the model in turn; if that reveals a silhouette reaching the border band, the object touches
-/// the border. Background surrounds the object and runs along much of the border (the sky band
-/// of a low view covers the top edge, a wall shows on both sides), so it is not left out.
-fn cut_object(
-    image: &RgbImage,
-    half: &RgbImage,
-    model: &[background::Cluster],
-    assign: &[usize],
-    positions: &[(u32, u32)],
-    opts: &SegmentOptions,
-) -> SilhouetteError {
-    let (w, h) = half.dimensions();
-    let perimeter = 2.0 * (w + h) as f64;
-    // position along the perimeter: top edge, right edge, bottom edge, left edge
-    let along = |&(u, v): &(u32, u32)| -> f64 {
-        let (u, v) = (u as f64, v as f64);
-        let d = [v, w as f64 - 1.0 - u, h as f64 - 1.0 - v, u];
-        let edge = (0..4)
-            .min_by(|&a, &b| d[a].total_cmp(&d[b]))
-            .expect("four edges");
-        match edge {
-            0 => u,
-            1 => w as f64 + v,
-            2 => (w + h) as f64 + (w as f64 - u),
-            _ => (2 * w + h) as f64 + (h as f64 - v),
-        }
-    };
-    let compact: Vec<usize> = (0..model.len())
-        .filter(|&c| {
-            let mut t: Vec<f64> = positions
-                .iter()
-                .zip(assign)
-                .filter(|(_, &a)| a == c)
-                .map(|(p, _)| along(p))
-                .collect();
-            t.sort_by(f64::total_cmp);
-            let mut gap =
-                perimeter - t.last().copied().unwrap_or(0.0) + t.first().copied().unwrap_or(0.0);
-            for pair in t.windows(2) {
-                gap = gap.max(pair[1] - pair[0]);
-            }
-            t.len() >= 2 && gap >= 0.75 * perimeter
-        })
-        .collect();
-    // each compact cluster alone, then all of them (a cut object may show several shades)
-    let mut trials: Vec<Vec<usize>> = compact.iter().map(|&c| vec![c]).collect();
-    if compact.len() > 1 {
-        trials.push(compact.clone());
-    }
-    for drop in trials {
-        let (kept, reassigned) = without_clusters(model, assign, &drop);
-        if kept.is_empty() {
-            continue;
-        }
-        match segment_with(image, half, &kept, &reassigned, positions, opts) {
-            Err(e @ SilhouetteError::TouchesBorder(_)) => return e,
-            Ok(s) if s.bbox.margin(image.width(), image.height()) < opts.border + 4 => {
-                return SilhouetteError::TouchesBorder(s.bbox.to_array())
-            }
-            _ => {}
-        }
-    }
-    SilhouetteError::Empty
-}
-
-/// Indices of background clusters that look like the object of `first` and whose border
-/// samples (at `positions`, half-resolution pixels) lie within 4 % of the image diagonal of its
-/// bounding box.
-fn object_coloured_clusters(
-    image: &RgbImage,
-    first: &Silhouette,
-    model: &[background::Cluster],
-    assign: &[usize],
-    positions: &[(u32, u32)],
-    opts: &SegmentOptions,
-) -> Vec<usize> {
-    let (w, h) = image.dimensions();
-    let reach = 0.04 * ((w as f64).powi(2) + (h as f64).powi(2)).sqrt();
-    let b = first.bbox;
-    // border sample positions are in half-resolution pixels
-    let near = |&(u, v): &(u32, u32)| {
-        let (u, v) = (2 * u, 2 * v);
-        let du = (b.umin as f64 - u as f64)
-            .max(u as f64 - b.umax as f64)
-            .max(0.0);
-        let dv = (b.vmin as f64 - v as f64)
-            .max(v as f64 - b.vmax as f64)
-            .max(0.0);
-        du.max(dv) <= reach
-    };
-    let near_clusters: Vec<usize> = (0..model.len())
-        .filter(|&c| {
-            positions
-                .iter()
-                .zip(assign)
-                .any(|(p, &a)| a == c && near(p))
-        })
-        .collect();
-    if near_clusters.is_empty() {
-        return Vec::new();
-    }
-    let step = ((first.area / 4000).max(1) as f64).sqrt().ceil() as u32;
-    let mut samples = Vec::new();
-    for v in (b.vmin..=b.vmax).step_by(step as usize) {
-        for u in (b.umin..=b.umax).step_by(step as usize) {
-            if first.mask.get_pixel(u, v).0[0] == 255 {
-                samples.push(image.get_pixel(u, v).0.map(f32::from));
-            }
-        }
-    }
-    let (object, _) = colour_model(&samples, 4);
-    near_clusters
-        .into_iter()
-        .filter(|&c| {
-            background_distance(model[c].mean(), &object, opts.shadow_min_brightness) < 2.0
-                && background_distance(
-                    model[c].mean(),
-                    &without_clusters(model, &[], &[c]).0,
-                    opts.shadow_min_brightness,
-                ) > first.threshold
-        })
-        .collect()
-}
-
-/// The model without the clusters in `drop`, and the samples' cluster indices renumbered
-/// (`usize::MAX` for samples of dropped clusters).
-fn without_clusters(
-    model: &[background::Cluster],
-    assign: &[usize],
-    drop: &[usize],
-) -> (Vec<background::Cluster>, Vec<usize>) {
-    let mut renumber = vec![usize::MAX; model.len()];
-    let mut kept = Vec::new();
-    for (k, m) in model.iter().enumerate() {
-        if !drop.contains(&k) {
-            renumber[k] = kept.len();
-            kept.push(*m);
-        }
-    }
-    let reassigned = assign
-        .iter()
-        .map(|&a| if a == usize::MAX { a } else { renumber[a] })
-        .collect();
-    (kept, reassigned)
-}
-
-/// Segmentation against the background colour model `model` (of the half-resolution image
-/// `half`; `assign` and `positions` are its border samples), completed at the resolution of
-/// `image`.
+/// Segmentation of the half-resolution image `half` against the background model `border`,
+/// completed at the resolution of `image`.
 fn segment_with(
     image: &RgbImage,
     half: &RgbImage,
-    model: &[background::Cluster],
-    assign: &[usize],
-    positions: &[(u32, u32)],
+    border: &BorderModel,
     opts: &SegmentOptions,
 ) -> Result<Silhouette, SilhouetteError> {
     let (w, h) = image.dimensions();
-    let mut dist = distance_image(half, model, assign, positions, opts.shadow_min_brightness);
+    let mut dist = distance_image(half, border, opts.shadow_min_brightness);
     // Otsu on d clamped at 3 × min_threshold: a strongly coloured object would otherwise form
     // modes of its own (lit and shaded sides) and the threshold would split the object. Values
     // above the clamp play no further part.
