@@ -17,16 +17,20 @@
 //! - [`capture`]: synthetic capture (render + acquisition + perturbations) written to disk.
 //! - [`views`]: posed views in `transforms.json` (nerfstudio convention): read, validate, write.
 //! - [`silhouette`]: silhouettes and bounding boxes from images (§III-A).
+//! - [`preshape`]: the polyhedron of the bounding-box planes and the initial ellipsoid (§III-B).
+//! - [`visual_hull`]: the visual hull V and its signed distance estimate (§IV).
 
 pub mod acquisition;
 pub mod camera;
 pub mod capture;
 pub mod mesh;
+pub mod preshape;
 pub mod render;
 pub mod rng;
 pub mod silhouette;
 pub mod stations;
 pub mod views;
+pub mod visual_hull;
 
 /// 3-vectors in metres (points, directions), in the frame the context states.
 pub type Vec3 = nalgebra::Vector3<f64>;

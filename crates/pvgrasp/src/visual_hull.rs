@@ -1,0 +1,220 @@
+//! The visual hull V (§III–IV): the points that project inside the silhouette in every view
+//! (and inside every image), above the table when one is given.
+//!
+//! The membrane queries V for every point at every step, so each view keeps its silhouette's
+//! signed distance field (imageproc's exact Euclidean distance transform, in pixels: negative
+//! inside the silhouette, positive outside), and a query stops at the first view that rejects
+//! the point, trying first the view that rejected the previous query (`hint`).
+
+use crate::camera::Camera;
+use crate::Vec3;
+use image::{GrayImage, Luma};
+use imageproc::distance_transform::euclidean_squared_distance_transform as edt;
+
+/// One view of the hull: its camera and its silhouette's signed distance field (px).
+struct HullView {
+    camera: Camera,
+    width: usize,
+    height: usize,
+    /// Signed distance (px) from each pixel centre to the silhouette's border.
+    field: Vec<f32>,
+}
+
+/// The visual hull of a set of silhouettes.
+pub struct VisualHull {
+    views: Vec<HullView>,
+    /// The table plane [a, b, c, d] (unit upward normal), if the hull is cut by it.
+    table: Option<[f64; 4]>,
+}
+
+impl HullView {
+    fn new(camera: Camera, mask: &GrayImage) -> Self {
+        let binary = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
+            Luma([if mask.get_pixel(u, v).0[0] >= 128 {
+                255
+            } else {
+                0
+            }])
+        });
+        let inverse = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
+            Luma([255 - binary.get_pixel(u, v).0[0]])
+        });
+        let to_object = edt(&binary);
+        let to_background = edt(&inverse);
+        let field = to_object
+            .pixels()
+            .zip(to_background.pixels())
+            .map(|(o, b)| {
+                let (o, b) = (o.0[0].sqrt(), b.0[0].sqrt());
+                // inside: minus the distance to the nearest background pixel, less half a pixel
+                if o == 0.0 {
+                    -(b as f32) + 0.5
+                } else {
+                    o as f32 - 0.5
+                }
+            })
+            .collect();
+        Self {
+            camera,
+            width: mask.width() as usize,
+            height: mask.height() as usize,
+            field,
+        }
+    }
+
+    /// The field at the pixel containing `p`'s projection; `None` outside the image.
+    #[inline]
+    fn sample(&self, p: &Vec3) -> Option<(f32, f64)> {
+        let pc = self.camera.to_camera(p);
+        let uv = self.camera.intrinsics.project_camera_point(&pc)?;
+        if !(uv.x >= 0.0 && uv.y >= 0.0) {
+            return None;
+        }
+        let (i, j) = (uv.x as usize, uv.y as usize);
+        if i >= self.width || j >= self.height {
+            return None;
+        }
+        Some((self.field[j * self.width + i], pc.z))
+    }
+}
+
+impl VisualHull {
+    /// The hull of `views` (camera and silhouette mask, ≥ 128 object), cut by `table_plane`.
+    pub fn new(views: Vec<(Camera, GrayImage)>, table_plane: Option<[f64; 4]>) -> Self {
+        let views = views
+            .into_iter()
+            .map(|(c, m)| HullView::new(c, &m))
+            .collect();
+        Self {
+            views,
+            table: table_plane,
+        }
+    }
+
+    /// The number of views.
+    pub fn view_count(&self) -> usize {
+        self.views.len()
+    }
+
+    fn below_table(&self, p: &Vec3) -> bool {
+        self.table
+            .is_some_and(|[a, b, c, d]| a * p.x + b * p.y + c * p.z + d < 0.0)
+    }
+
+    /// Whether `p` (m, world frame) is in V. `hint` is the view to try first; it is updated to
+    /// the view that rejected `p`, which is likely to reject its neighbours too.
+    #[inline]
+    pub fn contains(&self, p: &Vec3, hint: &mut usize) -> bool {
+        if self.below_table(p) {
+            return false;
+        }
+        let n = self.views.len();
+        for k in 0..n {
+            let v = (*hint + k) % n;
+            match self.views[v].sample(p) {
+                Some((d, _)) if d <= 0.0 => {}
+                _ => {
+                    *hint = v;
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// An estimate of the signed distance from `p` to the border of V (m): positive outside,
+    /// negative inside. Each view's field (px) is turned into metres at the point's depth
+    /// (d·z/f); the estimate is their maximum, and the table's signed distance. A point outside
+    /// an image counts as outside by the depth-scaled distance to the image border.
+    pub fn signed_distance(&self, p: &Vec3) -> f64 {
+        let mut best = f64::NEG_INFINITY;
+        if let Some([a, b, c, d]) = self.table {
+            best = -(a * p.x + b * p.y + c * p.z + d);
+        }
+        for v in &self.views {
+            let f = v.camera.intrinsics.fx.min(v.camera.intrinsics.fy);
+            let d = match v.sample(p) {
+                Some((px, z)) => px as f64 * z / f,
+                None => {
+                    let pc = v.camera.to_camera(p);
+                    match v.camera.intrinsics.project_camera_point(&pc) {
+                        Some(uv) => {
+                            let (w, h) = (v.width as f64, v.height as f64);
+                            let out = (-uv.x).max(uv.x - w).max(-uv.y).max(uv.y - h).max(1.0);
+                            out * pc.z / f
+                        }
+                        None => f64::INFINITY,
+                    }
+                }
+            };
+            best = best.max(d);
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Intrinsics;
+    use crate::mesh::builtin;
+    use crate::render::{render, Scene, SceneStyle};
+    use crate::stations::StationLayout;
+
+    fn sphere_hull(table: bool) -> VisualHull {
+        let mesh = builtin::sphere(0.04, 64);
+        let scene = Scene::new(&mesh, SceneStyle::default());
+        let i = Intrinsics::from_vertical_fov(640, 480, 40f64.to_radians());
+        let views = StationLayout::paper13()
+            .cameras(i, Vec3::new(0.0, 0.0, 0.04), 0.3)
+            .into_iter()
+            .map(|c| {
+                let m = render(&scene, &c, 0).mask;
+                (c, m)
+            })
+            .collect();
+        VisualHull::new(views, table.then_some([0.0, 0.0, 1.0, 0.0]))
+    }
+
+    #[test]
+    fn the_hull_of_a_sphere_contains_it_and_little_more() {
+        let hull = sphere_hull(true);
+        let c = Vec3::new(0.0, 0.0, 0.04);
+        let mut hint = 0;
+        let mut rng = crate::rng::SplitMix64::new(2);
+        for _ in 0..2000 {
+            let d = rng.next_unit_vector();
+            assert!(
+                hull.contains(&(c + d * 0.039), &mut hint),
+                "a point of the sphere is outside V"
+            );
+            if d.z > -0.5 {
+                // 13 views of a sphere: the hull bulges by a few mm at most away from the table
+                assert!(
+                    !hull.contains(&(c + d * 0.047), &mut hint),
+                    "V reaches far beyond the sphere along {d}"
+                );
+            }
+        }
+        assert!(
+            !hull.contains(&Vec3::new(0.0, 0.0, -0.001), &mut hint),
+            "V reaches below the table"
+        );
+        assert!(
+            sphere_hull(false).contains(&Vec3::new(0.0, 0.0, -0.001), &mut hint),
+            "without the table V reaches below it"
+        );
+    }
+
+    #[test]
+    fn signed_distance_is_negative_inside_and_grows_outside() {
+        let hull = sphere_hull(true);
+        let c = Vec3::new(0.0, 0.0, 0.04);
+        assert!(hull.signed_distance(&c) < -0.03);
+        let d1 = hull.signed_distance(&(c + Vec3::new(0.05, 0.0, 0.0)));
+        let d2 = hull.signed_distance(&(c + Vec3::new(0.07, 0.0, 0.0)));
+        assert!(d1 > 0.005 && d2 > d1 + 0.015, "{d1} {d2}");
+        let near = hull.signed_distance(&(c + Vec3::new(0.0, 0.0395, 0.0)));
+        assert!(near.abs() < 0.002, "{near}");
+    }
+}
