@@ -23,6 +23,7 @@
 pub mod acquisition;
 pub mod camera;
 pub mod capture;
+pub mod membrane;
 pub mod mesh;
 pub mod preshape;
 pub mod render;

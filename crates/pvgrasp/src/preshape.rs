@@ -41,7 +41,7 @@ impl HalfSpace {
 pub struct Ellipsoid {
     /// Centre (m): the vertices' centroid x̄_v.
     pub centre: Vec3,
-    /// Unit axes as columns, in decreasing order of semi-axis length.
+    /// Unit axes as columns, in decreasing order of semi-axis length; a right-handed frame.
     pub axes: Matrix3<f64>,
     /// Semi-axis lengths (m), in the order of `axes`.
     pub semi_axes: Vec3,
@@ -213,7 +213,11 @@ pub fn preshape(
     let eig = SymmetricEigen::new(inertia);
     let mut order = [0usize, 1, 2];
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let axes = Matrix3::from_columns(&order.map(|k| eig.eigenvectors.column(k).into_owned()));
+    let mut axes = Matrix3::from_columns(&order.map(|k| eig.eigenvectors.column(k).into_owned()));
+    if axes.determinant() < 0.0 {
+        // a right-handed frame, so that grids laid on the ellipsoid are wound outward
+        axes.set_column(2, &(-axes.column(2)));
+    }
     let spread = Vec3::from_iterator(order.iter().map(|&k| eig.eigenvalues[k].max(0.0).sqrt()));
     if spread.min() <= 1e-9 * scale {
         return Err(PreshapeError::Degenerate);

@@ -28,34 +28,41 @@ pub fn by_name(name: &str) -> Option<Mesh> {
     })
 }
 
-/// A closed surface from rings of equal length listed from top to bottom, closed by a north
-/// and a south pole; triangles wound counter-clockwise seen from outside when each ring runs
-/// counter-clockwise seen from above.
-fn ringed_surface(north: Vec3, rings: &[Vec<Vec3>], south: Vec3) -> Mesh {
-    let n = rings[0].len() as u32;
-    let mut vertices = vec![north];
-    for r in rings {
-        vertices.extend(r);
-    }
-    vertices.push(south);
-    let south_index = vertices.len() as u32 - 1;
+/// The triangles of a closed grid surface: vertex 0 is the north pole, then `rings` rings of
+/// `around` vertices each (ring r, position j at 1 + r·around + j), then the south pole. Wound
+/// counter-clockwise seen from outside when the rings run counter-clockwise seen from the
+/// north pole and are listed from north to south.
+pub fn grid_triangles(rings: usize, around: usize) -> Vec<[u32; 3]> {
+    let n = around as u32;
+    let south = (1 + rings * around) as u32;
     let at = |ring: u32, j: u32| 1 + ring * n + (j % n);
-    let mut triangles = Vec::new();
+    let mut triangles = Vec::with_capacity(2 * rings * around);
     for j in 0..n {
         triangles.push([0, at(0, j), at(0, j + 1)]);
     }
-    for i in 0..rings.len() as u32 - 1 {
+    for i in 0..rings as u32 - 1 {
         for j in 0..n {
             let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1));
             triangles.push([a, b, c]);
             triangles.push([b, d, c]);
         }
     }
-    let last = rings.len() as u32 - 1;
+    let last = rings as u32 - 1;
     for j in 0..n {
-        triangles.push([south_index, at(last, j + 1), at(last, j)]);
+        triangles.push([south, at(last, j + 1), at(last, j)]);
     }
-    Mesh::single(vertices, triangles)
+    triangles
+}
+
+/// A closed surface from rings of equal length listed from top to bottom, closed by a north
+/// and a south pole (see [`grid_triangles`]).
+fn ringed_surface(north: Vec3, rings: &[Vec<Vec3>], south: Vec3) -> Mesh {
+    let mut vertices = vec![north];
+    for r in rings {
+        vertices.extend(r);
+    }
+    vertices.push(south);
+    Mesh::single(vertices, grid_triangles(rings.len(), rings[0].len()))
 }
 
 /// An ellipsoid with semi-axes `semi` (m) along the axes of `rotation`, centred at `centre`,

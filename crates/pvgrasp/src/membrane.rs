@@ -1,0 +1,370 @@
+//! The elastic membrane of §IV, which shrinks from the preshape ellipsoid onto the visual hull.
+//!
+//! The ellipsoid is sampled at the crossings of n_m meridians and n_p parallels (`meridians`,
+//! `parallels`; 39 each by default, 1,523 points with the two poles: the paper's n_s ≈ 1,500),
+//! the poles on the ellipsoid's major axis. Every point is tied to its four neighbours by
+//! springs of stiffness k (`stiffness`) and zero rest length, each pole to every point of the
+//! nearest parallel; only the meridian index wraps (the poles close the grid). Each point has
+//! viscous damping b (`damping`) to ground and feels the repulsive force α F_a n (`repulsion`
+//! = F_a, along the outward normal n) while it is inside the visual hull V; α starts at 1 and is
+//! multiplied by ε (`decay`) every time the point comes out of V. The first-order dynamics
+//!
+//!   b ẋ_ij = −k (4 x_ij − c(x_ij)) + f_ij,    b ẋ_pole = −k (n_m x_pole − Σ x_ring) + f_pole
+//!
+//! are integrated by explicit Euler with step `dt`, stable for dt < 2b/(k λ_max) where λ_max,
+//! the graph Laplacian's largest eigenvalue, is about n_m + 1 because of the pole fans.
+//!
+//! Departure from the paper, on by default: as written, §IV does not settle (zero-rest-length
+//! springs always pull inward; once α has decayed below that pull, a point stays in V and sinks).
+//! With `freeze_alpha` > 0 a point that is outside V with α below `freeze_alpha` stops for good
+//! (DESIGN.md's measured fix). `freeze_alpha = 0` gives the paper's dynamics as written.
+//! Equilibrium: every moving point slower than `rest_speed`, or every point frozen.
+
+use crate::mesh::builtin::grid_triangles;
+use crate::mesh::Mesh;
+use crate::preshape::Ellipsoid;
+use crate::visual_hull::VisualHull;
+use crate::Vec3;
+use std::f64::consts::{PI, TAU};
+
+/// The membrane's parameters; the defaults are the paper's (§VII-A) where it gives them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MembraneParams {
+    /// n_m, the number of meridians.
+    pub meridians: usize,
+    /// n_p, the number of parallels.
+    pub parallels: usize,
+    /// k (N/m).
+    pub stiffness: f64,
+    /// b (N s/m).
+    pub damping: f64,
+    /// F_a (N).
+    pub repulsion: f64,
+    /// ε, the decay of α at each exit from V.
+    pub decay: f64,
+    /// Integration step (s).
+    pub dt: f64,
+    /// A point outside V with α below this stops for good; 0 disables (the paper as written).
+    pub freeze_alpha: f64,
+    /// Equilibrium speed (m/s).
+    pub rest_speed: f64,
+    /// Step cap.
+    pub max_steps: usize,
+}
+
+impl Default for MembraneParams {
+    fn default() -> Self {
+        Self {
+            meridians: 39,
+            parallels: 39,
+            stiffness: 1.0,
+            damping: 1.0,
+            repulsion: 0.1,
+            decay: 0.9,
+            dt: 0.02,
+            freeze_alpha: 0.1,
+            rest_speed: 1e-4,
+            max_steps: 20_000,
+        }
+    }
+}
+
+/// The state after a step, for a planner that reads the surface while it evolves. Point k is
+/// grid point `grid[k]`; the grid never changes, so a point keeps its identity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    pub step: usize,
+    /// Positions (m).
+    pub positions: Vec<Vec3>,
+    /// Outward unit normals.
+    pub normals: Vec<Vec3>,
+}
+
+/// Where a grid point sits: a pole, or (meridian i, parallel j).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GridPoint {
+    North,
+    South,
+    /// Meridian index i (wraps) and parallel index j (0 nearest the north pole).
+    Grid {
+        i: usize,
+        j: usize,
+    },
+}
+
+/// The membrane.
+#[derive(Clone, Debug)]
+pub struct Membrane {
+    pub params: MembraneParams,
+    positions: Vec<Vec3>,
+    alpha: Vec<f64>,
+    inside: Vec<bool>,
+    frozen: Vec<bool>,
+    neighbours: Vec<Vec<u32>>,
+    triangles: Vec<[u32; 3]>,
+    step: usize,
+    /// Per point, the hull view that last rejected it (the hull's query hint).
+    hints: Vec<usize>,
+}
+
+/// How an evolution ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    pub steps: usize,
+    pub converged: bool,
+    /// The largest speed of a moving point at the last step (m/s).
+    pub max_speed: f64,
+}
+
+impl Membrane {
+    /// The membrane laid on `ellipsoid` (see the module documentation).
+    pub fn on_ellipsoid(ellipsoid: &Ellipsoid, params: MembraneParams) -> Self {
+        let (nm, np) = (params.meridians.max(3), params.parallels.max(2));
+        let mut positions = vec![ellipsoid.point(0.0, 0.0)];
+        for j in 1..=np {
+            let theta = PI * j as f64 / (np + 1) as f64;
+            for i in 0..nm {
+                positions.push(ellipsoid.point(theta, TAU * i as f64 / nm as f64));
+            }
+        }
+        positions.push(ellipsoid.point(PI, 0.0));
+        let n = positions.len();
+        let index = |i: usize, j: usize| (1 + j * nm + i % nm) as u32;
+        let south = (n - 1) as u32;
+        let mut neighbours = vec![Vec::new(); n];
+        neighbours[0] = (0..nm).map(|i| index(i, 0)).collect();
+        neighbours[n - 1] = (0..nm).map(|i| index(i, np - 1)).collect();
+        for j in 0..np {
+            for i in 0..nm {
+                let north = if j == 0 { 0 } else { index(i, j - 1) };
+                let down = if j + 1 == np { south } else { index(i, j + 1) };
+                neighbours[index(i, j) as usize] =
+                    vec![index(i + nm - 1, j), index(i + 1, j), north, down];
+            }
+        }
+        Self {
+            params,
+            alpha: vec![1.0; n],
+            inside: vec![false; n],
+            frozen: vec![false; n],
+            hints: vec![0; n],
+            triangles: grid_triangles(np, nm),
+            neighbours,
+            positions,
+            step: 0,
+        }
+    }
+
+    /// The number of points, n_s.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Whether the membrane has no points (never, once built).
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// Where point `k` sits on the grid.
+    pub fn grid_point(&self, k: usize) -> GridPoint {
+        let nm = self.params.meridians.max(3);
+        match k {
+            0 => GridPoint::North,
+            k if k + 1 == self.len() => GridPoint::South,
+            k => GridPoint::Grid {
+                i: (k - 1) % nm,
+                j: (k - 1) / nm,
+            },
+        }
+    }
+
+    /// The grid neighbours of point `k` (four, or n_m for a pole).
+    pub fn neighbours(&self, k: usize) -> &[u32] {
+        &self.neighbours[k]
+    }
+
+    /// Positions (m).
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    /// The steps taken.
+    pub fn steps(&self) -> usize {
+        self.step
+    }
+
+    /// Outward unit normals: the area-weighted normals of the grid's triangles at each point.
+    pub fn normals(&self) -> Vec<Vec3> {
+        let mut n = vec![Vec3::zeros(); self.len()];
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let w = (b - a).cross(&(c - a));
+            for &i in t {
+                n[i as usize] += w;
+            }
+        }
+        n.into_iter()
+            .map(|v| v.try_normalize(1e-30).unwrap_or_else(Vec3::z))
+            .collect()
+    }
+
+    /// The closed triangle mesh of the grid (poles as fans).
+    pub fn mesh(&self) -> Mesh {
+        Mesh::single(self.positions.clone(), self.triangles.clone())
+    }
+
+    /// The current state.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            step: self.step,
+            positions: self.positions.clone(),
+            normals: self.normals(),
+        }
+    }
+
+    /// One explicit Euler step against `hull`; returns the largest speed of a moving point (m/s).
+    pub fn step(&mut self, hull: &VisualHull) -> f64 {
+        let p = &self.params;
+        let normals = self.normals();
+        let mut velocity = vec![Vec3::zeros(); self.len()];
+        let mut max_speed: f64 = 0.0;
+        for (k, v) in velocity.iter_mut().enumerate() {
+            if self.frozen[k] {
+                continue;
+            }
+            let x = self.positions[k];
+            let c: Vec3 = self.neighbours[k]
+                .iter()
+                .map(|&n| self.positions[n as usize])
+                .sum();
+            let elastic = p.stiffness * (c - x * self.neighbours[k].len() as f64);
+            let repulsive = if self.inside[k] {
+                normals[k] * (self.alpha[k] * p.repulsion)
+            } else {
+                Vec3::zeros()
+            };
+            *v = (elastic + repulsive) / p.damping;
+            max_speed = max_speed.max(v.norm());
+        }
+        for (k, v) in velocity.iter().enumerate() {
+            if self.frozen[k] {
+                continue;
+            }
+            self.positions[k] += v * p.dt;
+            let now_inside = hull.contains(&self.positions[k], &mut self.hints[k]);
+            if self.inside[k] && !now_inside {
+                self.alpha[k] *= p.decay;
+            }
+            self.inside[k] = now_inside;
+            if !now_inside && p.freeze_alpha > 0.0 && self.alpha[k] < p.freeze_alpha {
+                self.frozen[k] = true;
+            }
+        }
+        self.step += 1;
+        max_speed
+    }
+
+    /// Evolves to equilibrium or the step cap, calling `on_step` after every step.
+    pub fn run(&mut self, hull: &VisualHull, mut on_step: impl FnMut(&Membrane)) -> Outcome {
+        let mut max_speed = f64::INFINITY;
+        while self.step < self.params.max_steps {
+            max_speed = self.step(hull);
+            on_step(self);
+            if max_speed < self.params.rest_speed || self.frozen.iter().all(|&f| f) {
+                return Outcome {
+                    steps: self.step,
+                    converged: true,
+                    max_speed,
+                };
+            }
+        }
+        Outcome {
+            steps: self.step,
+            converged: false,
+            max_speed,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Intrinsics;
+    use crate::mesh::{builtin, Solid};
+    use crate::render::{render, Scene, SceneStyle};
+    use crate::silhouette::from_mask;
+    use crate::stations::StationLayout;
+
+    fn setup(mesh: &Mesh) -> (VisualHull, Ellipsoid) {
+        let scene = Scene::new(mesh, SceneStyle::default());
+        let i = Intrinsics::from_vertical_fov(640, 480, 40f64.to_radians());
+        let c = mesh.aabb().center();
+        let mut hull_views = Vec::new();
+        let mut boxes = Vec::new();
+        for cam in StationLayout::paper13().cameras(i, c, 0.3) {
+            let m = render(&scene, &cam, 0).mask;
+            boxes.push((cam, from_mask(&m).unwrap().bbox));
+            hull_views.push((cam, m));
+        }
+        let table = Some([0.0, 0.0, 1.0, 0.0]);
+        let pre = crate::preshape::preshape(&boxes, table, 0.05).unwrap();
+        (VisualHull::new(hull_views, table), pre.ellipsoid)
+    }
+
+    #[test]
+    fn the_grid_has_the_papers_size_and_topology() {
+        let e = Ellipsoid {
+            centre: Vec3::zeros(),
+            axes: nalgebra::Matrix3::identity(),
+            semi_axes: Vec3::new(0.05, 0.04, 0.03),
+        };
+        let m = Membrane::on_ellipsoid(&e, MembraneParams::default());
+        assert_eq!(m.len(), 1523);
+        assert_eq!(m.neighbours(0).len(), 39);
+        assert!((1..m.len() - 1).all(|k| m.neighbours(k).len() == 4));
+        // springs are symmetric
+        for k in 0..m.len() {
+            for &n in m.neighbours(k) {
+                assert!(m.neighbours(n as usize).contains(&(k as u32)));
+            }
+        }
+        // normals point outward and the mesh encloses the ellipsoid's volume
+        for (p, n) in m.positions().iter().zip(m.normals()) {
+            assert!(p.dot(&n) > 0.0);
+        }
+        let (v, _) = crate::mesh::measure::volume_centroid(&m.mesh(), 100);
+        let exact = 4.0 / 3.0 * PI * 0.05 * 0.04 * 0.03;
+        assert!((v / exact - 1.0).abs() < 0.02, "{v} vs {exact}");
+    }
+
+    #[test]
+    fn the_membrane_settles_on_the_hull_of_a_box_and_wraps_it() {
+        let mesh = builtin::cuboid(Vec3::new(0.06, 0.05, 0.07));
+        let (hull, ellipsoid) = setup(&mesh);
+        let params = MembraneParams {
+            meridians: 19,
+            parallels: 19,
+            ..Default::default()
+        };
+        let mut m = Membrane::on_ellipsoid(&ellipsoid, params);
+        let out = m.run(&hull, |_| {});
+        assert!(out.converged, "{out:?}");
+        let solid = Solid::new(&mesh).unwrap();
+        let (mut deepest, mut in_object, mut far): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for p in m.positions() {
+            deepest = deepest.max(-hull.signed_distance(p));
+            in_object = in_object.max(-solid.signed_distance(p));
+            far = far.max(solid.signed_distance(p));
+        }
+        eprintln!("{out:?} deepest in V {deepest} in object {in_object} farthest {far}");
+        // At this coarse grid (n_s = 363) and image size (640x480) a point can balance the
+        // repulsion against the spring pull a little inside V; the issue's 0.5 mm bound at
+        // n_s = 1,523 and 1280x960 is not yet met (see the issue).
+        assert!(deepest < 0.0025, "a point sits {deepest} m inside V");
+        assert!(
+            in_object < 0.0025,
+            "a point sits {in_object} m inside the object"
+        );
+        assert!(far < 0.01, "a point stays {far} m away from the object");
+    }
+}
