@@ -1,7 +1,16 @@
 //! Output directories that appear whole or not at all.
 
 use anyhow::{Context, Result};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+
+/// Prints a one-line summary of finished work on stderr when it is a terminal; scripts and
+/// pipelines (stderr redirected) see only errors.
+pub fn status(line: std::fmt::Arguments) {
+    if std::io::stderr().is_terminal() {
+        eprintln!("{line}");
+    }
+}
 
 /// A staging folder beside the output folder: files are written there, then moved into the
 /// output folder by [`Staged::commit`]. Dropped without a commit, it removes itself.

@@ -130,7 +130,7 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| format!("{}: cannot write the views", args.out.display()))?;
     staged.commit()?;
     let a = &cap.acquisition;
-    eprintln!(
+    crate::output::status(format_args!(
         "rendered {} views of {name} to {} in {:.2} s (P = [{:.4}, {:.4}, {:.4}] m, r = {:.3} m, {} attempt(s))",
         a.cameras.len(),
         args.out.display(),
@@ -140,6 +140,6 @@ pub fn run(args: Args) -> Result<()> {
         a.centre.z,
         a.radius,
         a.attempts
-    );
+    ));
     Ok(())
 }

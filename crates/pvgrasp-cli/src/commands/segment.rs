@@ -76,12 +76,12 @@ pub fn run(args: Args) -> Result<()> {
     let staged = Staged::new(&args.out)?;
     write_silhouettes(staged.path(), &sils)?;
     staged.commit()?;
-    eprintln!(
+    crate::output::status(format_args!(
         "segmented {} frames into {} (load {:.0} ms, segment {:.0} ms)",
         sils.len(),
         args.out.display(),
         (t1 - t0).as_secs_f64() * 1e3,
         (t2 - t1).as_secs_f64() * 1e3
-    );
+    ));
     Ok(())
 }
