@@ -83,9 +83,10 @@ pub(super) fn object_coloured_clusters(
     let (w, h) = image.dimensions();
     let reach = 0.04 * ((w as f64).powi(2) + (h as f64).powi(2)).sqrt();
     let b = first.bbox;
-    // border sample positions are in half-resolution pixels
+    // border sample positions are in coarse pixels
     let near = |(u, v): (u32, u32)| {
-        let (u, v) = (2 * u, 2 * v);
+        let f = opts.coarse_factor.clamp(1, 8);
+        let (u, v) = (f * u, f * v);
         let du = (b.umin as f64 - u as f64)
             .max(u as f64 - b.umax as f64)
             .max(0.0);

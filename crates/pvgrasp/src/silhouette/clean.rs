@@ -123,12 +123,13 @@ pub(super) fn full_resolution(
     origin: (u32, u32),
     band: u8,
     window: u32,
+    factor: u32,
 ) -> GrayImage {
     let inner = imageproc::morphology::erode(blob, Norm::LInf, band);
     let outer = imageproc::morphology::dilate(blob, Norm::LInf, band);
     let (fw, fh) = (
-        (2 * blob.width()).min(image.width() - 2 * origin.0),
-        (2 * blob.height()).min(image.height() - 2 * origin.1),
+        (factor * blob.width()).min(image.width() - factor * origin.0),
+        (factor * blob.height()).min(image.height() - factor * origin.1),
     );
     // per coarse pixel: 2 inside (reference F), 0 outside (reference B), 1 in the band
     let coarse: Vec<u8> = inner
@@ -146,10 +147,10 @@ pub(super) fn full_resolution(
         })
         .collect();
     let cw = blob.width();
-    let at = |u: u32, v: u32| coarse[((v / 2) * cw + u / 2) as usize];
+    let at = |u: u32, v: u32| coarse[((v / factor) * cw + u / factor) as usize];
     let colour = |u: u32, v: u32| {
         image
-            .get_pixel(u + 2 * origin.0, v + 2 * origin.1)
+            .get_pixel(u + factor * origin.0, v + factor * origin.1)
             .0
             .map(f32::from)
     };
@@ -161,8 +162,8 @@ pub(super) fn full_resolution(
         }
         let (cu, cv) = (k as u32 % cw, k as u32 / cw);
         let parent = blob.as_raw()[k] != 0;
-        for v in 2 * cv..(2 * cv + 2).min(fh) {
-            for u in 2 * cu..(2 * cu + 2).min(fw) {
+        for v in factor * cv..(factor * cv + factor).min(fh) {
+            for u in factor * cu..(factor * cu + factor).min(fw) {
                 let object = c == 2
                     || mixture_decision(u, v, (fw, fh), window, &at, &colour).unwrap_or(parent);
                 if object {
@@ -217,8 +218,40 @@ fn mixture_decision(
     Some(to_f <= to_b)
 }
 
-/// The image at half resolution, each pixel the mean of a 2 × 2 block (odd edges dropped).
-pub(super) fn half_resolution(image: &RgbImage) -> RgbImage {
+/// The image at 1/`factor` resolution, each pixel the mean of a `factor` × `factor` block
+/// (partial blocks at the right and bottom edges dropped).
+pub(super) fn coarse_resolution(image: &RgbImage, factor: u32) -> RgbImage {
+    if factor == 2 {
+        return half_resolution(image);
+    }
+    let f = factor as usize;
+    let (w, h) = (image.width() / factor, image.height() / factor);
+    let stride = image.width() as usize * 3;
+    let raw = image.as_raw();
+    let mut sums = vec![0u32; w as usize * 3];
+    let mut out = vec![0u8; (w * h * 3) as usize];
+    let area = (f * f) as u32;
+    for (v, row) in out.chunks_exact_mut(w as usize * 3).enumerate() {
+        sums.iter_mut().for_each(|s| *s = 0);
+        for y in f * v..f * v + f {
+            let line = &raw[y * stride..y * stride + 3 * f * w as usize];
+            for (sum, block) in sums.chunks_exact_mut(3).zip(line.chunks_exact(3 * f)) {
+                for px in block.chunks_exact(3) {
+                    sum[0] += px[0] as u32;
+                    sum[1] += px[1] as u32;
+                    sum[2] += px[2] as u32;
+                }
+            }
+        }
+        for (o, &s) in row.iter_mut().zip(&sums) {
+            *o = ((s + area / 2) / area) as u8;
+        }
+    }
+    RgbImage::from_raw(w, h, out).expect("w × h pixels")
+}
+
+/// [`coarse_resolution`] for the default factor 2, unrolled.
+fn half_resolution(image: &RgbImage) -> RgbImage {
     let (w, h) = (image.width() / 2, image.height() / 2);
     let stride = image.width() as usize * 3;
     let mut out = vec![0u8; (w * h * 3) as usize];

@@ -28,13 +28,15 @@
 //! 4. **Cleaning**: binary opening then closing (imageproc morphology), the largest
 //!    8-connected component, and holes filled — except large holes that look like background
 //!    (a see-through hole such as a torus's or a mug handle's stays open).
-//! 5. **Boundary by mixture**: pixels within two pixels of the boundary are decided by whether
-//!    their colour lies nearer the local object colour than the local background colour along
-//!    the line joining them (the object covers half the pixel or more), since a mixed colour
-//!    can resemble some other background cluster.
+//! 5. **Boundary by mixture**: full-resolution pixels within `boundary_band` coarse pixels of
+//!    the coarse boundary are decided by whether their colour lies nearer the local object
+//!    colour or the local background colour (for a mixed pixel: whether the object covers half
+//!    of it or more), since a mixed colour can resemble some other background cluster.
 //!
-//! The distance is computed once per distinct colour (7 bits per channel) and the cleaning runs
-//! only in a window around the object, found on a 4× pooled copy of the thresholded image.
+//! Steps 1–4 run on a copy of the image at 1/`coarse_factor` resolution (block means; 2 by
+//! default), step 5 at full resolution. The distance is computed once per distinct colour
+//! (7 bits per channel) and the cleaning runs only in a window around the object, found on a
+//! 4× pooled copy of the thresholded image.
 
 mod background;
 mod border;
@@ -42,7 +44,7 @@ mod clean;
 
 use background::{distance_image, BorderModel, D_SCALE};
 use border::{cut_object, object_coloured_clusters};
-use clean::{fill_holes, full_resolution, half_resolution, largest_label, object_window};
+use clean::{coarse_resolution, fill_holes, full_resolution, largest_label, object_window};
 use image::{GrayImage, Luma, RgbImage};
 use imageproc::distance_transform::Norm;
 use imageproc::region_labelling::{connected_components, Connectivity};
@@ -124,9 +126,11 @@ pub struct SegmentOptions {
     pub shadow_min_brightness: f32,
     /// Holes smaller than this fraction of the silhouette's area are always filled.
     pub small_hole_fraction: f64,
-    /// Half-width, in half-resolution pixels, of the band around the coarse boundary whose
+    /// Half-width, in coarse pixels, of the band around the coarse boundary whose
     /// full-resolution pixels are decided by colour mixture (at least 1).
     pub boundary_band: u8,
+    /// The coarse pass works at 1/`coarse_factor` of the image's resolution (1 to 8).
+    pub coarse_factor: u32,
 }
 
 impl Default for SegmentOptions {
@@ -140,6 +144,7 @@ impl Default for SegmentOptions {
             shadow_min_brightness: 0.3,
             small_hole_fraction: 0.02,
             boundary_band: 1,
+            coarse_factor: 2,
         }
     }
 }
@@ -202,8 +207,9 @@ pub fn segment(image: &RgbImage, opts: &SegmentOptions) -> Result<Silhouette, Si
     if w < 16 || h < 16 {
         return Err(SilhouetteError::TooSmall(w, h));
     }
-    let half = half_resolution(image);
-    let mut border = BorderModel::new(&half, opts.border.div_ceil(2), opts.clusters);
+    let f = opts.coarse_factor.clamp(1, 8);
+    let half = coarse_resolution(image, f);
+    let mut border = BorderModel::new(&half, opts.border.div_ceil(f), opts.clusters);
     // Clusters whose colour is the object's and whose border pixels lie next to the silhouette
     // are the object's own colours: drop them and segment again (a few rounds, as the
     // silhouette grows toward other such clusters), which then reports the object as touching
@@ -254,6 +260,7 @@ fn segment_with(
     let threshold = level as f32 / D_SCALE;
     let binary =
         imageproc::contrast::threshold(&dist, level, imageproc::contrast::ThresholdType::Binary);
+    let f = opts.coarse_factor.clamp(1, 8);
     let pad =
         2 * (opts.open_radius as u32 + opts.close_radius as u32 + opts.boundary_band as u32) + 6;
     let (u0, v0, u1, v1) = object_window(&binary, pad).ok_or(SilhouetteError::Empty)?;
@@ -270,10 +277,10 @@ fn segment_with(
         p.0[0] = if l.0[0] == best { 255 } else { 0 };
     }
     fill_holes(&mut crop, &dist, (u0, v0), level, opts.small_hole_fraction);
-    let window = 2 * opts.boundary_band as u32 + 1;
-    let full = full_resolution(&crop, image, (u0, v0), opts.boundary_band.max(1), window);
+    let window = f * opts.boundary_band.max(1) as u32 + 1;
+    let full = full_resolution(&crop, image, (u0, v0), opts.boundary_band.max(1), window, f);
     let mut mask = GrayImage::new(w, h);
-    image::imageops::replace(&mut mask, &full, 2 * u0 as i64, 2 * v0 as i64);
+    image::imageops::replace(&mut mask, &full, (f * u0) as i64, (f * v0) as i64);
     checked(mask, threshold)
 }
 
@@ -325,9 +332,15 @@ mod tests {
                 .iter()
                 .enumerate()
             {
-                let s = segment(&v.image, &SegmentOptions::default()).unwrap();
-                let q = iou(&s.mask, &v.mask);
-                assert!(q > 0.98, "view {k}: IoU {q}");
+                for coarse_factor in [1, 2, 3] {
+                    let opts = SegmentOptions {
+                        coarse_factor,
+                        ..Default::default()
+                    };
+                    let s = segment(&v.image, &opts).unwrap();
+                    let q = iou(&s.mask, &v.mask);
+                    assert!(q > 0.98, "view {k}, coarse factor {coarse_factor}: IoU {q}");
+                }
             }
         }
     }
