@@ -341,11 +341,7 @@ mod tests {
     fn the_membrane_settles_on_the_hull_of_a_box_and_wraps_it() {
         let mesh = builtin::cuboid(Vec3::new(0.06, 0.05, 0.07));
         let (hull, ellipsoid) = setup(&mesh);
-        let params = MembraneParams {
-            meridians: 19,
-            parallels: 19,
-            ..Default::default()
-        };
+        let params = MembraneParams::default();
         let mut m = Membrane::on_ellipsoid(&ellipsoid, params);
         let out = m.run(&hull, |_| {});
         assert!(out.converged, "{out:?}");
@@ -357,12 +353,11 @@ mod tests {
             far = far.max(solid.signed_distance(p));
         }
         eprintln!("{out:?} deepest in V {deepest} in object {in_object} farthest {far}");
-        // At this coarse grid (n_s = 363) and image size (640x480) a point can balance the
-        // repulsion against the spring pull a little inside V; the issue's 0.5 mm bound at
-        // n_s = 1,523 and 1280x960 is not yet met (see the issue).
-        assert!(deepest < 0.0025, "a point sits {deepest} m inside V");
+        // the issue's wrapping bound, at the paper's n_s = 1,523
+        assert_eq!(m.len(), 1523);
+        assert!(deepest < 0.0005, "a point sits {deepest} m inside V");
         assert!(
-            in_object < 0.0025,
+            in_object < 0.0005,
             "a point sits {in_object} m inside the object"
         );
         assert!(far < 0.01, "a point stays {far} m away from the object");
