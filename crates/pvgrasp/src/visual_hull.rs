@@ -11,14 +11,21 @@ use crate::Vec3;
 use image::{GrayImage, Luma};
 use imageproc::distance_transform::euclidean_squared_distance_transform as edt;
 
-/// One view of the hull: its camera and its silhouette's signed distance field (px).
+/// One view of the hull: its camera and its silhouette's signed distance field (px), kept in a
+/// window around the silhouette (its bounding box widened by [`FIELD_MARGIN`]); beyond the
+/// window the distance to the window stands in, plus the margin.
 struct HullView {
     camera: Camera,
     width: usize,
     height: usize,
-    /// Signed distance (px) from each pixel centre to the silhouette's border.
+    /// The field's window: first column and row, width and height (px).
+    window: (usize, usize, usize, usize),
+    /// Signed distance (px) from each pixel centre of the window to the silhouette's border.
     field: Vec<f32>,
 }
+
+/// How far beyond the silhouette's bounding box the exact field reaches (px).
+const FIELD_MARGIN: u32 = 48;
 
 /// The visual hull of a set of silhouettes.
 pub struct VisualHull {
@@ -29,14 +36,33 @@ pub struct VisualHull {
 
 impl HullView {
     fn new(camera: Camera, mask: &GrayImage) -> Self {
-        let binary = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
-            Luma([if mask.get_pixel(u, v).0[0] >= 128 {
+        let (w, h) = mask.dimensions();
+        let (mut u0, mut v0, mut u1, mut v1) = (w, h, 0, 0);
+        for (u, v, p) in mask.enumerate_pixels() {
+            if p.0[0] >= 128 {
+                (u0, v0, u1, v1) = (u0.min(u), v0.min(v), u1.max(u), v1.max(v));
+            }
+        }
+        if u0 > u1 {
+            (u0, v0, u1, v1) = (0, 0, 0, 0);
+        }
+        let (u0, v0) = (
+            u0.saturating_sub(FIELD_MARGIN),
+            v0.saturating_sub(FIELD_MARGIN),
+        );
+        let (u1, v1) = (
+            (u1 + FIELD_MARGIN + 1).min(w),
+            (v1 + FIELD_MARGIN + 1).min(h),
+        );
+        let crop = image::imageops::crop_imm(mask, u0, v0, u1 - u0, v1 - v0).to_image();
+        let binary = GrayImage::from_fn(crop.width(), crop.height(), |u, v| {
+            Luma([if crop.get_pixel(u, v).0[0] >= 128 {
                 255
             } else {
                 0
             }])
         });
-        let inverse = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
+        let inverse = GrayImage::from_fn(crop.width(), crop.height(), |u, v| {
             Luma([255 - binary.get_pixel(u, v).0[0]])
         });
         let to_object = edt(&binary);
@@ -54,10 +80,17 @@ impl HullView {
                 }
             })
             .collect();
+        let window = (
+            u0 as usize,
+            v0 as usize,
+            (u1 - u0) as usize,
+            (v1 - v0) as usize,
+        );
         Self {
             camera,
-            width: mask.width() as usize,
-            height: mask.height() as usize,
+            width: w as usize,
+            height: h as usize,
+            window,
             field,
         }
     }
@@ -74,7 +107,13 @@ impl HullView {
         if i >= self.width || j >= self.height {
             return None;
         }
-        Some((self.field[j * self.width + i], pc.z))
+        let (u0, v0, ww, wh) = self.window;
+        if i < u0 || j < v0 || i >= u0 + ww || j >= v0 + wh {
+            let du = (u0 as f64 - uv.x).max(uv.x - (u0 + ww) as f64).max(0.0);
+            let dv = (v0 as f64 - uv.y).max(uv.y - (v0 + wh) as f64).max(0.0);
+            return Some(((du.max(dv) + FIELD_MARGIN as f64) as f32, pc.z));
+        }
+        Some((self.field[(j - v0) * ww + (i - u0)], pc.z))
     }
 }
 
