@@ -151,14 +151,10 @@ fn noisy_mask(mask: &GrayImage, p: f64, seed: u64) -> GrayImage {
     let diag = (((b.umax - b.umin) as f64).powi(2) + ((b.vmax - b.vmin) as f64).powi(2)).sqrt();
     let amplitude = p * diag;
     let scale = (0.1 * diag).max(4.0);
-    use imageproc::distance_transform::euclidean_squared_distance_transform as edt;
-    let outside = edt(mask);
-    let inverse = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
-        Luma([255 - mask.get_pixel(u, v).0[0]])
-    });
-    let inside = edt(&inverse);
+    let field = crate::silhouette::signed_distance_field(mask);
+    let w = mask.width() as usize;
     GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
-        let sd = outside.get_pixel(u, v).0[0].sqrt() - inside.get_pixel(u, v).0[0].sqrt();
+        let sd = field[v as usize * w + u as usize] as f64;
         let n = amplitude * (2.0 * value_noise_2d(u as f64 / scale, v as f64 / scale, seed) - 1.0);
         Luma([if sd < n { 255 } else { 0 }])
     })

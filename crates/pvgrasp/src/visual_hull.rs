@@ -7,9 +7,9 @@
 //! the point, trying first the view that rejected the previous query (`hint`).
 
 use crate::camera::Camera;
+use crate::silhouette::{extent, signed_distance_field, PixelBox};
 use crate::Vec3;
-use image::{GrayImage, Luma};
-use imageproc::distance_transform::euclidean_squared_distance_transform as edt;
+use image::GrayImage;
 
 /// One view of the hull: its camera and its silhouette's signed distance field (px), kept in a
 /// window around the silhouette (its bounding box widened by [`FIELD_MARGIN`]); beyond the
@@ -37,48 +37,25 @@ pub struct VisualHull {
 impl HullView {
     fn new(camera: Camera, mask: &GrayImage) -> Self {
         let (w, h) = mask.dimensions();
-        let (mut u0, mut v0, mut u1, mut v1) = (w, h, 0, 0);
-        for (u, v, p) in mask.enumerate_pixels() {
-            if p.0[0] >= 128 {
-                (u0, v0, u1, v1) = (u0.min(u), v0.min(v), u1.max(u), v1.max(v));
-            }
-        }
-        if u0 > u1 {
-            (u0, v0, u1, v1) = (0, 0, 0, 0);
-        }
+        let b = extent(mask).map(|(b, _)| b).unwrap_or(PixelBox {
+            umin: 0,
+            vmin: 0,
+            umax: 0,
+            vmax: 0,
+        });
         let (u0, v0) = (
-            u0.saturating_sub(FIELD_MARGIN),
-            v0.saturating_sub(FIELD_MARGIN),
+            b.umin.saturating_sub(FIELD_MARGIN),
+            b.vmin.saturating_sub(FIELD_MARGIN),
         );
         let (u1, v1) = (
-            (u1 + FIELD_MARGIN + 1).min(w),
-            (v1 + FIELD_MARGIN + 1).min(h),
+            (b.umax + FIELD_MARGIN + 1).min(w),
+            (b.vmax + FIELD_MARGIN + 1).min(h),
         );
         let crop = image::imageops::crop_imm(mask, u0, v0, u1 - u0, v1 - v0).to_image();
-        let binary = GrayImage::from_fn(crop.width(), crop.height(), |u, v| {
-            Luma([if crop.get_pixel(u, v).0[0] >= 128 {
-                255
-            } else {
-                0
-            }])
-        });
-        let inverse = GrayImage::from_fn(crop.width(), crop.height(), |u, v| {
-            Luma([255 - binary.get_pixel(u, v).0[0]])
-        });
-        let to_object = edt(&binary);
-        let to_background = edt(&inverse);
-        let field = to_object
-            .pixels()
-            .zip(to_background.pixels())
-            .map(|(o, b)| {
-                let (o, b) = (o.0[0].sqrt(), b.0[0].sqrt());
-                // inside: minus the distance to the nearest background pixel, less half a pixel
-                if o == 0.0 {
-                    -(b as f32) + 0.5
-                } else {
-                    o as f32 - 0.5
-                }
-            })
+        // the border of V lies half a pixel beyond the last object pixel centre
+        let field = signed_distance_field(&crop)
+            .into_iter()
+            .map(|d| if d <= 0.0 { d + 0.5 } else { d - 0.5 })
             .collect();
         let window = (
             u0 as usize,

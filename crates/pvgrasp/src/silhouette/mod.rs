@@ -150,7 +150,7 @@ impl Default for SegmentOptions {
 }
 
 /// Bounding box and area of the object pixels (≥ 128) of `mask`, or `None` when there are none.
-fn extent(mask: &GrayImage) -> Option<(PixelBox, u64)> {
+pub fn extent(mask: &GrayImage) -> Option<(PixelBox, u64)> {
     let w = mask.width() as usize;
     let (mut b, mut area) = (
         PixelBox {
@@ -282,6 +282,29 @@ fn segment_with(
     let mut mask = GrayImage::new(w, h);
     image::imageops::replace(&mut mask, &full, (f * u0) as i64, (f * v0) as i64);
     checked(mask, threshold)
+}
+
+/// The signed distance (px) from each pixel centre of `mask` to the other class: minus the
+/// distance to the nearest background pixel for object pixels (≥ 128), plus the distance to the
+/// nearest object pixel for background pixels; row-major. Exact Euclidean (imageproc).
+pub fn signed_distance_field(mask: &GrayImage) -> Vec<f32> {
+    use imageproc::distance_transform::euclidean_squared_distance_transform as edt;
+    let binary = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
+        Luma([if mask.get_pixel(u, v).0[0] >= 128 {
+            255
+        } else {
+            0
+        }])
+    });
+    let inverse = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
+        Luma([255 - binary.get_pixel(u, v).0[0]])
+    });
+    let (to_object, to_background) = (edt(&binary), edt(&inverse));
+    to_object
+        .pixels()
+        .zip(to_background.pixels())
+        .map(|(o, b)| (o.0[0].sqrt() - b.0[0].sqrt()) as f32)
+        .collect()
 }
 
 /// Intersection over union of the object pixels (≥ 128) of two masks of equal size.
