@@ -33,9 +33,11 @@ pub fn corpus_objects(dir: &std::path::Path) -> Vec<(String, PathBuf, bool)> {
         .collect()
 }
 
-/// A fresh temporary folder for one test.
+/// A fresh temporary folder, unique within the process (tests run in parallel).
 pub fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pvgrasp-test-{}-{name}", std::process::id()));
+    static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("pvgrasp-test-{}-{k}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
