@@ -27,6 +27,8 @@ enum Command {
     Render(commands::render::Args),
     /// Segment the silhouettes of posed views and write masks and bounding boxes (§III-A).
     Segment(commands::segment::Args),
+    /// Reconstruct the object's surface from posed views (§III-B, §IV).
+    Plan(commands::plan::Args),
     /// Run the paper's experiments on the built-in teddy bear and bottle.
     Demo(commands::demo::Args),
 }
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(a) => commands::render::run(a),
         Command::Segment(a) => commands::segment::run(a),
+        Command::Plan(a) => commands::plan::run(a),
         Command::Demo(a) => commands::demo::run(a),
     };
     match result {

@@ -329,3 +329,30 @@ fn bad_render_arguments_and_meshes_give_one_clear_error() {
     assert!(err.starts_with("error: "));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn plan_reconstructs_a_closed_surface_and_writes_the_reconstruction_block() {
+    let dir = temp("plan");
+    let views = small_views(&dir);
+    let out = dir.join("plan");
+    let (code, _, err) = pvgrasp(&["plan", s(&views), "--out", s(&out), "--use-masks"]);
+    assert_eq!(code, 0, "{err}");
+    let g: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap();
+    assert_eq!(g["reconstruction"]["points"], 1523);
+    assert_eq!(g["reconstruction"]["converged"], true);
+    assert_eq!(g["reconstruction"]["surface"], "surface.ply");
+    // the built-in box is 6 x 5 x 7 cm = 210 cm³; its visual hull from 13 views is a little larger
+    let volume = g["object"]["volume"].as_f64().unwrap();
+    assert!((2.0e-4..2.6e-4).contains(&volume), "volume {volume}");
+    let c = &g["object"]["center_of_mass"];
+    assert!(
+        c[0].as_f64().unwrap().abs() < 0.003 && (c[2].as_f64().unwrap() - 0.035).abs() < 0.004,
+        "{c}"
+    );
+    let ply = std::fs::read(out.join("surface.ply")).unwrap();
+    let mesh = pvgrasp::mesh::load::parse_ply(&ply).unwrap();
+    assert_eq!(mesh.vertices.len(), 1523);
+    assert_eq!(mesh.triangles.len(), 2 * 39 * 39);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -19,6 +19,8 @@
 //! - [`silhouette`]: silhouettes and bounding boxes from images (§III-A).
 //! - [`preshape`]: the polyhedron of the bounding-box planes and the initial ellipsoid (§III-B).
 //! - [`visual_hull`]: the visual hull V and its signed distance estimate (§IV).
+//! - [`membrane`]: the elastic membrane that shrinks onto the visual hull (§IV).
+//! - [`reconstruction`]: preshape, hull and membrane together: the object's surface.
 
 pub mod acquisition;
 pub mod camera;
@@ -26,6 +28,7 @@ pub mod capture;
 pub mod membrane;
 pub mod mesh;
 pub mod preshape;
+pub mod reconstruction;
 pub mod render;
 pub mod rng;
 pub mod silhouette;

@@ -1,8 +1,9 @@
 //! `pvgrasp demo`: the paper's experiments on the built-in objects, as far as pvgrasp goes.
 //!
-//! This version covers the first stage of the pipeline (§III): for the teddy bear and the
-//! little bottle it runs the acquisition procedure on rendered views, writes them, segments the
-//! silhouettes from the images alone and compares them with the exact masks.
+//! This version covers the first two stages of the pipeline (§III, §IV): for the teddy bear and
+//! the little bottle it runs the acquisition procedure on rendered views, writes them, segments
+//! the silhouettes from the images alone (comparing them with the exact masks) and reconstructs
+//! the surface with the membrane (comparing its volume with the true mesh's).
 
 use super::render::CaptureArgs;
 use super::segment::{silhouettes, write_silhouettes};
@@ -10,7 +11,8 @@ use crate::output::Staged;
 use anyhow::{Context, Result};
 use clap::Parser;
 use pvgrasp::capture::capture;
-use pvgrasp::mesh::builtin;
+use pvgrasp::mesh::{builtin, measure, write_ply};
+use pvgrasp::reconstruction::{reconstruct, ReconstructionOptions};
 use pvgrasp::silhouette::iou;
 use pvgrasp::views::{self, LoadOptions};
 use std::path::PathBuf;
@@ -32,7 +34,7 @@ struct Defaults {
 pub fn run(args: Args) -> Result<()> {
     let opts = Defaults::parse_from(["demo"]).capture.options()?;
     let staged = Staged::new(&args.out)?;
-    println!("pvgrasp demo: the acquisition and silhouette stage (§III) on the paper's objects");
+    println!("pvgrasp demo: acquisition, silhouettes (§III) and reconstruction (§IV) on the paper's objects");
     println!(
         "{} views of {}x{} px, stations {}",
         opts.layout.stations().len(),
@@ -41,8 +43,8 @@ pub fn run(args: Args) -> Result<()> {
         opts.layout
     );
     println!();
-    println!("| object | P (m)                    | r (m) | render (s) | segment (ms) | IoU min | IoU mean |");
-    println!("|--------|--------------------------|-------|------------|--------------|---------|----------|");
+    println!("| object | P (m) | r (m) | render (s) | segment (ms) | IoU min | IoU mean | membrane steps | reconstruction (ms) | volume / true |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for name in ["teddy", "bottle"] {
         let mesh = builtin::by_name(name).expect("built-in");
         let dir = staged.path().join(name);
@@ -63,19 +65,46 @@ pub fn run(args: Args) -> Result<()> {
             .collect();
         let min = ious.iter().cloned().fold(1.0, f64::min);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
+        let posed: Vec<_> = views
+            .frames
+            .iter()
+            .map(|f| f.spec.camera)
+            .zip(sils)
+            .collect();
+        let t2 = Instant::now();
+        let rec = reconstruct(
+            &posed,
+            views.table_plane,
+            &ReconstructionOptions::default(),
+            |_| {},
+        )
+        .with_context(|| format!("{name}: preshaping failed"))?;
+        let rec_ms = t2.elapsed().as_secs_f64() * 1e3;
+        write_ply(&rec.surface, &dir.join("surface.ply"))
+            .with_context(|| format!("{name}: cannot write surface.ply"))?;
+        let (true_volume, _) = measure::volume_centroid(&mesh, 400);
         let p = cap.acquisition.centre;
         println!(
-            "| {name:<6} | [{:.4}, {:.4}, {:.4}] | {:.3} | {render_s:>10.2} | {seg_ms:>12.0} | {min:.4}  | {mean:.4}   |",
-            p.x, p.y, p.z, cap.acquisition.radius
+            "| {name} | [{:.4}, {:.4}, {:.4}] | {:.3} | {render_s:.2} | {seg_ms:.0} | {min:.4} | {mean:.4} | {} | {rec_ms:.0} | {:.3} |",
+            p.x,
+            p.y,
+            p.z,
+            cap.acquisition.radius,
+            rec.outcome.steps,
+            rec.volume / true_volume
         );
     }
     staged.commit()?;
     println!();
-    println!("Wrote views (transforms.json, images/, masks/) and segmented silhouettes (masks/, boxes.json)");
-    println!("for each object under {}.", args.out.display());
     println!(
-        "Not yet implemented in this version: reconstruction (§IV), hand and grasp planning (§V),"
+        "Wrote the views (transforms.json, images/, masks/), the segmented silhouettes (masks/,"
     );
-    println!("trajectories (§VI) and the comparison of §VII-C; the demo grows with them.");
+    println!(
+        "boxes.json) and the reconstructed surface (surface.ply) of each object under {}.",
+        args.out.display()
+    );
+    println!("Volume / true > 1: the membrane wraps the visual hull, which bridges concavities.");
+    println!("Not yet implemented: the hand and grasp planning (§V), trajectories (§VI) and the");
+    println!("comparison of §VII-C; the demo grows with them.");
     Ok(())
 }

@@ -1,0 +1,88 @@
+//! `pvgrasp plan VIEWS --out DIR`: reconstruct the object from posed views.
+//!
+//! This version runs the reconstruction (§III-B, §IV) and writes `surface.ply` and the
+//! `object`, `reconstruction` and `timing_ms` blocks of `grasp.json`; the hand, the planner and
+//! the trajectory blocks follow with those stages.
+
+use super::segment::silhouettes;
+use super::write_json;
+use crate::output::Staged;
+use anyhow::{Context, Result};
+use pvgrasp::mesh::write_ply;
+use pvgrasp::reconstruction::{reconstruct, ReconstructionOptions};
+use pvgrasp::views::{self, LoadOptions};
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A transforms.json, or the folder holding one.
+    pub views: PathBuf,
+    /// Output folder: grasp.json, surface.ply.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Use each frame's mask_path as the silhouette instead of segmenting the image.
+    #[arg(long)]
+    pub use_masks: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let t0 = Instant::now();
+    let views = views::load(
+        &args.views,
+        LoadOptions {
+            masks: args.use_masks,
+        },
+    )?;
+    let t1 = Instant::now();
+    let sils = silhouettes(&views, args.use_masks)?;
+    let t2 = Instant::now();
+    let posed: Vec<_> = views
+        .frames
+        .iter()
+        .map(|f| f.spec.camera)
+        .zip(sils)
+        .collect();
+    let rec = reconstruct(
+        &posed,
+        views.table_plane,
+        &ReconstructionOptions::default(),
+        |_| {},
+    )
+    .with_context(|| format!("{}: preshaping failed", views.source.display()))?;
+    let staged = Staged::new(&args.out)?;
+    let ply = staged.path().join("surface.ply");
+    write_ply(&rec.surface, &ply).with_context(|| format!("{}: cannot write", ply.display()))?;
+    let c = rec.center_of_mass;
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let [pre_ms, hull_ms, membrane_ms] = rec.timing_ms;
+    let grasp = json!({
+        "version": 1,
+        "object": {"center_of_mass": [c.x, c.y, c.z], "max_radius": rec.max_radius, "volume": rec.volume},
+        "reconstruction": {
+            "points": rec.membrane.len(),
+            "iterations": rec.outcome.steps,
+            "converged": rec.outcome.converged,
+            "surface": "surface.ply",
+        },
+        "timing_ms": {
+            "load": ms(t1 - t0),
+            "silhouettes": ms(t2 - t1),
+            "preshape": pre_ms,
+            "visual_hull": hull_ms,
+            "reconstruction": membrane_ms,
+            "total": ms(t0.elapsed()),
+        },
+    });
+    write_json(&staged.path().join("grasp.json"), &grasp)?;
+    staged.commit()?;
+    crate::output::status(format_args!(
+        "reconstructed {} points in {} steps ({}converged) into {}",
+        rec.membrane.len(),
+        rec.outcome.steps,
+        if rec.outcome.converged { "" } else { "not " },
+        args.out.display()
+    ));
+    Ok(())
+}
