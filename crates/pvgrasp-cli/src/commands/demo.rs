@@ -5,6 +5,7 @@
 //! the silhouettes from the images alone (comparing them with the exact masks) and reconstructs
 //! the surface with the membrane (comparing its volume with the true mesh's).
 
+use super::plan::reconstruct_views;
 use super::render::CaptureArgs;
 use super::segment::{silhouettes, write_silhouettes};
 use crate::output::Staged;
@@ -12,7 +13,6 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use pvgrasp::capture::capture;
 use pvgrasp::mesh::{builtin, measure, write_ply};
-use pvgrasp::reconstruction::{reconstruct, ReconstructionOptions};
 use pvgrasp::silhouette::iou;
 use pvgrasp::views::{self, LoadOptions};
 use std::path::PathBuf;
@@ -65,20 +65,9 @@ pub fn run(args: Args) -> Result<()> {
             .collect();
         let min = ious.iter().cloned().fold(1.0, f64::min);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
-        let posed: Vec<_> = views
-            .frames
-            .iter()
-            .map(|f| f.spec.camera)
-            .zip(sils)
-            .collect();
         let t2 = Instant::now();
-        let rec = reconstruct(
-            &posed,
-            views.table_plane,
-            &ReconstructionOptions::default(),
-            |_| {},
-        )
-        .with_context(|| format!("{name}: preshaping failed"))?;
+        let rec =
+            reconstruct_views(&views, sils).with_context(|| format!("{name}: reconstruction"))?;
         let rec_ms = t2.elapsed().as_secs_f64() * 1e3;
         write_ply(&rec.surface, &dir.join("surface.ply"))
             .with_context(|| format!("{name}: cannot write surface.ply"))?;

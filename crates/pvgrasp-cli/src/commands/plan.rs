@@ -4,53 +4,51 @@
 //! `object`, `reconstruction` and `timing_ms` blocks of `grasp.json`; the hand, the planner and
 //! the trajectory blocks follow with those stages.
 
-use super::segment::silhouettes;
+use super::segment::{silhouettes, ViewsArgs};
 use super::write_json;
 use crate::output::Staged;
 use anyhow::{Context, Result};
 use pvgrasp::mesh::write_ply;
-use pvgrasp::reconstruction::{reconstruct, ReconstructionOptions};
-use pvgrasp::views::{self, LoadOptions};
+use pvgrasp::reconstruction::{reconstruct, Reconstruction, ReconstructionOptions};
+use pvgrasp::silhouette::Silhouette;
+use pvgrasp::views::Views;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A transforms.json, or the folder holding one.
-    pub views: PathBuf,
+    #[command(flatten)]
+    pub input: ViewsArgs,
     /// Output folder: grasp.json, surface.ply.
     #[arg(long)]
     pub out: PathBuf,
-    /// Use each frame's mask_path as the silhouette instead of segmenting the image.
-    #[arg(long)]
-    pub use_masks: bool,
 }
 
-pub fn run(args: Args) -> Result<()> {
-    let t0 = Instant::now();
-    let views = views::load(
-        &args.views,
-        LoadOptions {
-            masks: args.use_masks,
-        },
-    )?;
-    let t1 = Instant::now();
-    let sils = silhouettes(&views, args.use_masks)?;
-    let t2 = Instant::now();
+/// Reconstructs the object of `views` from their silhouettes `sils` (frame order).
+pub fn reconstruct_views(views: &Views, sils: Vec<Silhouette>) -> Result<Reconstruction> {
     let posed: Vec<_> = views
         .frames
         .iter()
         .map(|f| f.spec.camera)
         .zip(sils)
         .collect();
-    let rec = reconstruct(
+    reconstruct(
         &posed,
         views.table_plane,
         &ReconstructionOptions::default(),
         |_| {},
     )
-    .with_context(|| format!("{}: preshaping failed", views.source.display()))?;
+    .with_context(|| format!("{}: preshaping failed", views.source.display()))
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let t0 = Instant::now();
+    let views = args.input.load()?;
+    let t1 = Instant::now();
+    let sils = silhouettes(&views, args.input.use_masks)?;
+    let t2 = Instant::now();
+    let rec = reconstruct_views(&views, sils)?;
     let staged = Staged::new(&args.out)?;
     let ply = staged.path().join("surface.ply");
     write_ply(&rec.surface, &ply).with_context(|| format!("{}: cannot write", ply.display()))?;

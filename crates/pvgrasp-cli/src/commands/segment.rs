@@ -8,16 +8,35 @@ use pvgrasp::views::{self, LoadOptions, Views};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
+/// The posed views a command reads, and where their silhouettes come from.
 #[derive(clap::Args)]
-pub struct Args {
+pub struct ViewsArgs {
     /// A transforms.json, or the folder holding one.
     pub views: PathBuf,
-    /// Output folder: masks/NNN.png and boxes.json.
-    #[arg(long)]
-    pub out: PathBuf,
     /// Use each frame's mask_path as the silhouette instead of segmenting the image.
     #[arg(long)]
     pub use_masks: bool,
+}
+
+impl ViewsArgs {
+    /// Reads the views, with their masks when `--use-masks`.
+    pub fn load(&self) -> Result<Views> {
+        Ok(views::load(
+            &self.views,
+            LoadOptions {
+                masks: self.use_masks,
+            },
+        )?)
+    }
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub input: ViewsArgs,
+    /// Output folder: masks/NNN.png and boxes.json.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// The silhouettes of every frame, in frame order; the first failure names its frame.
@@ -64,14 +83,9 @@ pub fn write_silhouettes(dir: &Path, sils: &[Silhouette]) -> Result<()> {
 
 pub fn run(args: Args) -> Result<()> {
     let t0 = std::time::Instant::now();
-    let views = views::load(
-        &args.views,
-        LoadOptions {
-            masks: args.use_masks,
-        },
-    )?;
+    let views = args.input.load()?;
     let t1 = std::time::Instant::now();
-    let sils = silhouettes(&views, args.use_masks)?;
+    let sils = silhouettes(&views, args.input.use_masks)?;
     let t2 = std::time::Instant::now();
     let staged = Staged::new(&args.out)?;
     write_silhouettes(staged.path(), &sils)?;
