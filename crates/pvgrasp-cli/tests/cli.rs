@@ -356,3 +356,38 @@ fn plan_reconstructs_a_closed_surface_and_writes_the_reconstruction_block() {
     assert_eq!(mesh.triangles.len(), 2 * 39 * 39);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn plan_reports_views_that_bound_no_region() {
+    let dir = temp("plan-bad");
+    let views = small_views(&dir);
+    // every frame the first (top) one again, 1 mm apart, and no table: the pyramids share a
+    // region without end below the object
+    for k in 1..13 {
+        std::fs::copy(
+            views.join("masks/000.png"),
+            views.join(format!("masks/{k:03}.png")),
+        )
+        .unwrap();
+    }
+    edit(&views, |t| {
+        let first = t["frames"][0]["transform_matrix"].clone();
+        for (k, f) in t["frames"].as_array_mut().unwrap().iter_mut().enumerate() {
+            let mut m = first.clone();
+            m[0][3] = (m[0][3].as_f64().unwrap() + 0.001 * k as f64).into();
+            f["transform_matrix"] = m;
+        }
+        t.as_object_mut().unwrap().remove("table_plane");
+    });
+    let out = dir.join("plan");
+    let line = fails(
+        &["plan", s(&views), "--out", s(&out), "--use-masks"],
+        &out,
+        "preshaping failed",
+    );
+    assert!(
+        line.contains("unbounded") || line.contains("no common region"),
+        "{line}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
