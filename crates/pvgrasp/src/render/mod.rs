@@ -136,13 +136,18 @@ pub fn render(scene: &Scene, camera: &Camera, seed: u64) -> RenderedView {
     let mut tri_id = vec![u32::MAX; w * h];
     const NEAR: f64 = 1e-3;
     let cam: Vec<Vec3> = scene.vertices.iter().map(|v| camera.to_camera(v)).collect();
-    let screen = |p: &Vec3| [intr.fx * p.x / p.z + intr.cx, intr.fy * p.y / p.z + intr.cy];
+    // Pixel coordinates of every vertex, once per view (meaningless, and unused, for vertices
+    // nearer than NEAR: their triangles are skipped).
+    let screen: Vec<[f64; 2]> = cam
+        .iter()
+        .map(|p| [intr.fx * p.x / p.z + intr.cx, intr.fy * p.y / p.z + intr.cy])
+        .collect();
     for (t, tri) in scene.triangles.iter().enumerate() {
         let c = tri.map(|i| cam[i as usize]);
         if c.iter().any(|p| p.z < NEAR) {
             continue;
         }
-        let pts = c.map(|p| screen(&p));
+        let pts = tri.map(|i| screen[i as usize]);
         rasterize_triangle(pts, c.map(|p| 1.0 / p.z), w, h, |i, j, a, _| {
             let k = j * w + i;
             let a = a as f32;
@@ -176,7 +181,7 @@ pub fn render(scene: &Scene, camera: &Camera, seed: u64) -> RenderedView {
                 // perspective-correct barycentrics from the triangle's camera-frame corners
                 let tri = scene.triangles[t];
                 let c = tri.map(|i| cam[i as usize]);
-                let pts = c.map(|p| screen(&p));
+                let pts = tri.map(|i| screen[i as usize]);
                 let (x, y) = (i as f64 + 0.5, j as f64 + 0.5);
                 let e = |a: [f64; 2], b: [f64; 2]| {
                     (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0])

@@ -189,15 +189,19 @@ fn checked(mask: GrayImage, threshold: f32) -> Result<Silhouette, SilhouetteErro
     })
 }
 
+/// `mask` as 255 (object, ≥ 128) and 0.
+fn binarised(mask: &GrayImage) -> GrayImage {
+    let pixels = mask
+        .as_raw()
+        .iter()
+        .map(|&p| if p >= 128 { 255 } else { 0 })
+        .collect();
+    GrayImage::from_raw(mask.width(), mask.height(), pixels).expect("same size")
+}
+
 /// The silhouette of a mask given as such (a pixel ≥ 128 is object), used as given.
 pub fn from_mask(mask: &GrayImage) -> Result<Silhouette, SilhouetteError> {
-    let binary = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
-        Luma([if mask.get_pixel(u, v).0[0] >= 128 {
-            255
-        } else {
-            0
-        }])
-    });
+    let binary = binarised(mask);
     checked(binary, 0.0)
 }
 
@@ -289,13 +293,7 @@ fn segment_with(
 /// nearest object pixel for background pixels; row-major. Exact Euclidean (imageproc).
 pub fn signed_distance_field(mask: &GrayImage) -> Vec<f32> {
     use imageproc::distance_transform::euclidean_squared_distance_transform as edt;
-    let binary = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
-        Luma([if mask.get_pixel(u, v).0[0] >= 128 {
-            255
-        } else {
-            0
-        }])
-    });
+    let binary = binarised(mask);
     let inverse = GrayImage::from_fn(mask.width(), mask.height(), |u, v| {
         Luma([255 - binary.get_pixel(u, v).0[0]])
     });

@@ -86,35 +86,24 @@ pub fn load(views: &Path, opts: LoadOptions) -> Result<Views, ViewsError> {
                 detail: format!("frame {i} ({}): {what}: {detail}", spec.file_path),
             };
             let (w, h) = (spec.camera.intrinsics.width, spec.camera.intrinsics.height);
-            let image_path = root.join(&spec.file_path);
-            let image = read_image(&image_path)
-                .map_err(|e| at("image", format!("{}: {e}", image_path.display())))?
-                .to_rgb8();
-            if image.dimensions() != (w, h) {
-                return Err(at(
-                    "image",
-                    format!(
-                        "is {}x{}, but w x h is {w}x{h}",
-                        image.width(),
-                        image.height()
-                    ),
-                ));
-            }
+            // reads `rel` as the frame's `what` and checks that it is w x h
+            let read_sized = |what: &str, rel: &str| {
+                let path = root.join(rel);
+                let img =
+                    read_image(&path).map_err(|e| at(what, format!("{}: {e}", path.display())))?;
+                if (img.width(), img.height()) != (w, h) {
+                    let size = format!("is {}x{}, but w x h is {w}x{h}", img.width(), img.height());
+                    return Err(at(what, size));
+                }
+                Ok(img)
+            };
+            let image = read_sized("image", &spec.file_path)?.to_rgb8();
             let mask = if opts.masks {
                 let rel = spec
                     .mask_path
                     .as_ref()
                     .ok_or_else(|| at("mask_path", "is missing (masks were asked for)".into()))?;
-                let p = root.join(rel);
-                let m = read_image(&p).map_err(|e| at("mask", format!("{}: {e}", p.display())))?;
-                let m = m.to_luma8();
-                if m.dimensions() != (w, h) {
-                    return Err(at(
-                        "mask",
-                        format!("is {}x{}, but w x h is {w}x{h}", m.width(), m.height()),
-                    ));
-                }
-                Some(m)
+                Some(read_sized("mask", rel)?.to_luma8())
             } else {
                 None
             };
