@@ -358,6 +358,51 @@ fn plan_reconstructs_a_closed_surface_and_writes_the_reconstruction_block() {
 }
 
 #[test]
+fn plan_offers_the_papers_integrator_and_the_attraction_and_rejects_bad_values() {
+    let dir = temp("plan-options");
+    let views = small_views(&dir);
+    let mut volumes = Vec::new();
+    for (name, extra) in [
+        ("relaxation", vec![]),
+        ("euler", vec!["--membrane", "euler"]),
+        ("attraction", vec!["--attraction", "0.01"]),
+    ] {
+        let out = dir.join(name);
+        let mut args = vec!["plan", s(&views), "--out", s(&out), "--use-masks"];
+        args.extend(extra);
+        let (code, _, err) = pvgrasp(&args);
+        assert_eq!(code, 0, "{name}: {err}");
+        let g: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap())
+                .unwrap();
+        let r = &g["reconstruction"];
+        assert_eq!(r["converged"], true, "{name}");
+        let expected = if name == "euler" {
+            "euler"
+        } else {
+            "relaxation"
+        };
+        assert_eq!(r["integrator"], expected);
+        let steps = r["iterations"].as_u64().unwrap();
+        // the relaxation's sweeps against the paper's thousands of Euler steps
+        assert_eq!(steps > 1000, name == "euler", "{name}: {steps} steps");
+        volumes.push(g["object"]["volume"].as_f64().unwrap());
+    }
+    // the same object whichever way: volumes within 5 % (the Euler membrane stays a little
+    // further off the box's edges)
+    for v in &volumes {
+        assert!((v / volumes[0] - 1.0).abs() < 0.05, "{volumes:?}");
+    }
+    let out = dir.join("bad");
+    for arg in ["--attraction=-1", "--attraction=nan", "--membrane=implicit"] {
+        let flag = arg.split('=').next().unwrap();
+        let args = ["plan", s(&views), "--out", s(&out), "--use-masks", arg];
+        fails(&args, &out, flag);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn plan_reports_views_that_bound_no_region() {
     let dir = temp("plan-bad");
     let views = small_views(&dir);

@@ -59,10 +59,7 @@ pub fn reconstruct(
     let boxes: Vec<_> = views.iter().map(|(c, s)| (*c, s.bbox)).collect();
     let pre = preshape(&boxes, table_plane, opts.ellipsoid_margin)?;
     let t1 = Instant::now();
-    let hull = VisualHull::new(
-        views.iter().map(|(c, s)| (*c, s.mask.clone())).collect(),
-        table_plane,
-    );
+    let hull = VisualHull::from_silhouettes(views, table_plane);
     let t2 = Instant::now();
     let mut membrane = Membrane::on_ellipsoid(&pre.ellipsoid, opts.membrane.clone());
     let outcome = membrane.run(&hull, on_step);

@@ -1,27 +1,37 @@
 //! The visual hull V (§III–IV): the points that project inside the silhouette in every view
 //! (and inside every image), above the table when one is given.
 //!
-//! The membrane queries V for every point at every step, so each view keeps its silhouette's
-//! signed distance field (imageproc's exact Euclidean distance transform, in pixels: negative
-//! inside the silhouette, positive outside), and a query stops at the first view that rejects
-//! the point, trying first the view that rejected the previous query (`hint`).
+//! The membrane queries V for every point at every step, so each view keeps its silhouette as
+//! one flag per pixel in a window around it, and a query stops at the first view that rejects
+//! the point, trying first the view that rejected the previous query (`hint`). The signed
+//! distance estimate needs each silhouette's signed distance field (imageproc's exact Euclidean
+//! distance transform, in pixels: negative inside the silhouette, positive outside); it is
+//! computed on first use, so that a reconstruction that only asks "inside?" never pays for it.
 
 use crate::camera::Camera;
-use crate::silhouette::{extent, signed_distance_field, PixelBox};
+use crate::silhouette::{extent, signed_distance_field, PixelBox, Silhouette};
 use crate::Vec3;
 use image::GrayImage;
+use nalgebra::Point2;
 
-/// One view of the hull: its camera and its silhouette's signed distance field (px), kept in a
-/// window around the silhouette (its bounding box widened by [`FIELD_MARGIN`]); beyond the
+type Point = Point2<f64>;
+use std::sync::OnceLock;
+
+/// One view of the hull: its camera, and its silhouette and the silhouette's signed distance
+/// field (px) in a window around it (its bounding box widened by [`FIELD_MARGIN`]); beyond the
 /// window the distance to the window stands in, plus the margin.
 struct HullView {
     camera: Camera,
     width: usize,
     height: usize,
-    /// The field's window: first column and row, width and height (px).
+    /// The window: first column and row, width and height (px).
     window: (usize, usize, usize, usize),
+    /// The window of the mask (≥ 128 object), row-major.
+    crop: GrayImage,
+    /// Whether each pixel of the window is an object pixel, row-major.
+    object: Vec<bool>,
     /// Signed distance (px) from each pixel centre of the window to the silhouette's border.
-    field: Vec<f32>,
+    field: OnceLock<Vec<f32>>,
 }
 
 /// How far beyond the silhouette's bounding box the exact field reaches (px).
@@ -35,9 +45,10 @@ pub struct VisualHull {
 }
 
 impl HullView {
-    fn new(camera: Camera, mask: &GrayImage) -> Self {
+    /// The view of `mask` whose object pixels lie in `b` (inclusive), if it has any.
+    fn new(camera: Camera, mask: &GrayImage, b: Option<PixelBox>) -> Self {
         let (w, h) = mask.dimensions();
-        let b = extent(mask).map(|(b, _)| b).unwrap_or(PixelBox {
+        let b = b.unwrap_or(PixelBox {
             umin: 0,
             vmin: 0,
             umax: 0,
@@ -52,11 +63,7 @@ impl HullView {
             (b.vmax + FIELD_MARGIN + 1).min(h),
         );
         let crop = image::imageops::crop_imm(mask, u0, v0, u1 - u0, v1 - v0).to_image();
-        // the border of V lies half a pixel beyond the last object pixel centre
-        let field = signed_distance_field(&crop)
-            .into_iter()
-            .map(|d| if d <= 0.0 { d + 0.5 } else { d - 0.5 })
-            .collect();
+        let object = crop.pixels().map(|p| p.0[0] >= 128).collect();
         let window = (
             u0 as usize,
             v0 as usize,
@@ -68,13 +75,27 @@ impl HullView {
             width: w as usize,
             height: h as usize,
             window,
-            field,
+            crop,
+            object,
+            field: OnceLock::new(),
         }
     }
 
-    /// The field at the pixel containing `p`'s projection; `None` outside the image.
+    /// The signed distance field of the window, computed on first use.
+    fn field(&self) -> &[f32] {
+        self.field.get_or_init(|| {
+            // the border of V lies half a pixel beyond the last object pixel centre
+            signed_distance_field(&self.crop)
+                .into_iter()
+                .map(|d| if d <= 0.0 { d + 0.5 } else { d - 0.5 })
+                .collect()
+        })
+    }
+
+    /// The window pixel containing `p`'s projection: `Ok(index)` inside the window, `Err` with
+    /// the projection outside it, `None` outside the image (or behind the camera).
     #[inline]
-    fn sample(&self, p: &Vec3) -> Option<(f32, f64)> {
+    fn pixel(&self, p: &Vec3) -> Option<(Result<usize, Point>, f64)> {
         let pc = self.camera.to_camera(p);
         let uv = self.camera.intrinsics.project_camera_point(&pc)?;
         if !(uv.x >= 0.0 && uv.y >= 0.0) {
@@ -86,11 +107,30 @@ impl HullView {
         }
         let (u0, v0, ww, wh) = self.window;
         if i < u0 || j < v0 || i >= u0 + ww || j >= v0 + wh {
-            let du = (u0 as f64 - uv.x).max(uv.x - (u0 + ww) as f64).max(0.0);
-            let dv = (v0 as f64 - uv.y).max(uv.y - (v0 + wh) as f64).max(0.0);
-            return Some(((du.max(dv) + FIELD_MARGIN as f64) as f32, pc.z));
+            return Some((Err(uv), pc.z));
         }
-        Some((self.field[(j - v0) * ww + (i - u0)], pc.z))
+        Some((Ok((j - v0) * ww + (i - u0)), pc.z))
+    }
+
+    /// Whether `p` projects into an object pixel.
+    #[inline]
+    fn sees_object(&self, p: &Vec3) -> bool {
+        matches!(self.pixel(p), Some((Ok(k), _)) if self.object[k])
+    }
+
+    /// The field at the pixel containing `p`'s projection (px) and the point's depth (m);
+    /// `None` outside the image.
+    fn sample(&self, p: &Vec3) -> Option<(f32, f64)> {
+        let (pixel, z) = self.pixel(p)?;
+        Some(match pixel {
+            Ok(k) => (self.field()[k], z),
+            Err(uv) => {
+                let (u0, v0, ww, wh) = self.window;
+                let du = (u0 as f64 - uv.x).max(uv.x - (u0 + ww) as f64).max(0.0);
+                let dv = (v0 as f64 - uv.y).max(uv.y - (v0 + wh) as f64).max(0.0);
+                ((du.max(dv) + FIELD_MARGIN as f64) as f32, z)
+            }
+        })
     }
 }
 
@@ -98,8 +138,21 @@ impl VisualHull {
     /// The hull of `views` (camera and silhouette mask, ≥ 128 object), cut by `table_plane`.
     pub fn new(views: Vec<(Camera, GrayImage)>, table_plane: Option<[f64; 4]>) -> Self {
         let views = views
-            .into_iter()
-            .map(|(c, m)| HullView::new(c, &m))
+            .iter()
+            .map(|(c, m)| HullView::new(*c, m, extent(m).map(|(b, _)| b)))
+            .collect();
+        Self {
+            views,
+            table: table_plane,
+        }
+    }
+
+    /// The hull of silhouettes whose boxes are known, as [`crate::silhouette::segment`] and
+    /// [`crate::silhouette::from_mask`] make them (no scan of the masks for their extent).
+    pub fn from_silhouettes(views: &[(Camera, Silhouette)], table_plane: Option<[f64; 4]>) -> Self {
+        let views = views
+            .iter()
+            .map(|(c, s)| HullView::new(*c, &s.mask, Some(s.bbox)))
             .collect();
         Self {
             views,
@@ -127,12 +180,9 @@ impl VisualHull {
         let n = self.views.len();
         for k in 0..n {
             let v = (*hint + k) % n;
-            match self.views[v].sample(p) {
-                Some((d, _)) if d <= 0.0 => {}
-                _ => {
-                    *hint = v;
-                    return false;
-                }
+            if !self.views[v].sees_object(p) {
+                *hint = v;
+                return false;
             }
         }
         true

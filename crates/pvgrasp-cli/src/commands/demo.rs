@@ -13,6 +13,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use pvgrasp::capture::capture;
 use pvgrasp::mesh::{builtin, measure, write_ply};
+use pvgrasp::reconstruction::ReconstructionOptions;
 use pvgrasp::silhouette::iou;
 use pvgrasp::views::{self, LoadOptions};
 use std::path::PathBuf;
@@ -66,8 +67,8 @@ pub fn run(args: Args) -> Result<()> {
         let min = ious.iter().cloned().fold(1.0, f64::min);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
         let t2 = Instant::now();
-        let rec =
-            reconstruct_views(&views, sils).with_context(|| format!("{name}: reconstruction"))?;
+        let rec = reconstruct_views(&views, sils, &ReconstructionOptions::default())
+            .with_context(|| format!("{name}: reconstruction"))?;
         let rec_ms = t2.elapsed().as_secs_f64() * 1e3;
         write_ply(&rec.surface, &dir.join("surface.ply"))
             .with_context(|| format!("{name}: cannot write surface.ply"))?;

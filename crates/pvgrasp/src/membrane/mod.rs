@@ -11,14 +11,33 @@
 //!
 //!   b ẋ_ij = −k (4 x_ij − c(x_ij)) + f_ij,    b ẋ_pole = −k (n_m x_pole − Σ x_ring) + f_pole
 //!
-//! are integrated by explicit Euler with step `dt`, stable for dt < 2b/(k λ_max) where λ_max,
-//! the graph Laplacian's largest eigenvalue, is about n_m + 1 because of the pole fans.
+//! have two integrators ([`Integrator`]):
 //!
-//! Departure from the paper, on by default: as written, §IV does not settle (zero-rest-length
-//! springs always pull inward; once α has decayed below that pull, a point stays in V and sinks).
-//! With `freeze_alpha` > 0 a point that is outside V with α below `freeze_alpha` stops for good
-//! (DESIGN.md's measured fix). `freeze_alpha = 0` gives the paper's dynamics as written.
-//! Equilibrium: every moving point slower than `rest_speed`, or every point frozen.
+//! - `Euler`, the paper's: explicit Euler with step `dt`, stable for dt < 2b/(k λ_max) where
+//!   λ_max, the graph Laplacian's largest eigenvalue, is about n_m + 1 because of the pole fans.
+//!   As written, §IV does not settle (zero-rest-length springs always pull inward; once α has
+//!   decayed below that pull, a point stays in V and sinks). With `freeze_alpha` > 0 a point that
+//!   is outside V with α below `freeze_alpha` stops for good (DESIGN.md's measured fix);
+//!   `freeze_alpha = 0` gives the dynamics exactly as written. 5,000–10,000 steps to
+//!   equilibrium at dt = 0.02 s: most of them spent bouncing on V's border while α decays and
+//!   creeping over concavities under tiny spring forces.
+//! - `Relaxation`, the default: projected successive over-relaxation toward the same
+//!   equilibrium — every free point in force balance with its springs, every point that met V
+//!   resting on V's border — without the path: the bouncing is replaced by stopping a point where
+//!   it crosses V's border (the state the decaying repulsion drives it to), and the time steps
+//!   by Gauss–Seidel sweeps with over-relaxation ω (`over_relaxation`), which cross the slow
+//!   spring modes in tens of sweeps instead of thousands of steps. One sweep is one step.
+//!
+//! Equilibrium, the same test for both: every moving point slower than `rest_speed`, its speed
+//! being |k (c − n x) + f| / b, or every point at rest.
+//!
+//! Beyond the paper (off by default; `Relaxation` only): `attraction` p adds a force α p on
+//! every free point toward V, down the gradient of V's signed distance field, so that the
+//! membrane sinks into the concavities it would otherwise bridge. The direction matters: a
+//! pressure along the membrane's normal, tried first, pushed points past thin parts of V and
+//! through the gaps between points at rest, and the membrane collapsed. Over a valley of V the
+//! gradient flips from side to side and a point would swing across the valley for ever; as with
+//! the paper's repulsion, α starts at 1 and decays by ε each time the direction reverses.
 
 use crate::mesh::builtin::grid_triangles;
 use crate::mesh::Mesh;
@@ -26,6 +45,17 @@ use crate::preshape::Ellipsoid;
 use crate::visual_hull::VisualHull;
 use crate::Vec3;
 use std::f64::consts::{PI, TAU};
+
+mod dynamics;
+
+/// How the membrane's dynamics are integrated (see the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// The paper's explicit Euler with the decaying repulsion (§IV).
+    Euler,
+    /// Projected successive over-relaxation to the same kind of equilibrium.
+    Relaxation,
+}
 
 /// The membrane's parameters; the defaults are the paper's (§VII-A) where it gives them.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,6 +80,18 @@ pub struct MembraneParams {
     pub rest_speed: f64,
     /// Step cap.
     pub max_steps: usize,
+    /// The integrator.
+    pub integrator: Integrator,
+    /// ω, the over-relaxation factor of `Relaxation` (1 = Gauss–Seidel; < 2 for stability).
+    pub over_relaxation: f64,
+    /// How close to V's border `Relaxation` stops a point that meets V (m).
+    pub contact_tolerance: f64,
+    /// The longest stretch of a `Relaxation` move tested against V at one point (m): a move
+    /// is tested every `max_stride`, so it cannot jump over parts of V thinner than that.
+    pub max_stride: f64,
+    /// p, a force pulling every free point toward V, down the gradient of V's signed distance
+    /// (N); 0 is the paper's membrane.
+    pub attraction: f64,
 }
 
 impl Default for MembraneParams {
@@ -65,6 +107,11 @@ impl Default for MembraneParams {
             freeze_alpha: 0.1,
             rest_speed: 1e-4,
             max_steps: 20_000,
+            integrator: Integrator::Relaxation,
+            over_relaxation: 1.9,
+            contact_tolerance: 5e-5,
+            max_stride: 1e-3,
+            attraction: 0.0,
         }
     }
 }
@@ -222,48 +269,6 @@ impl Membrane {
         }
     }
 
-    /// One explicit Euler step against `hull`; returns the largest speed of a moving point (m/s).
-    pub fn step(&mut self, hull: &VisualHull) -> f64 {
-        let p = &self.params;
-        let normals = self.normals();
-        let mut velocity = vec![Vec3::zeros(); self.len()];
-        let mut max_speed: f64 = 0.0;
-        for (k, v) in velocity.iter_mut().enumerate() {
-            if self.frozen[k] {
-                continue;
-            }
-            let x = self.positions[k];
-            let c: Vec3 = self.neighbours[k]
-                .iter()
-                .map(|&n| self.positions[n as usize])
-                .sum();
-            let elastic = p.stiffness * (c - x * self.neighbours[k].len() as f64);
-            let repulsive = if self.inside[k] {
-                normals[k] * (self.alpha[k] * p.repulsion)
-            } else {
-                Vec3::zeros()
-            };
-            *v = (elastic + repulsive) / p.damping;
-            max_speed = max_speed.max(v.norm());
-        }
-        for (k, v) in velocity.iter().enumerate() {
-            if self.frozen[k] {
-                continue;
-            }
-            self.positions[k] += v * p.dt;
-            let now_inside = hull.contains(&self.positions[k], &mut self.hints[k]);
-            if self.inside[k] && !now_inside {
-                self.alpha[k] *= p.decay;
-            }
-            self.inside[k] = now_inside;
-            if !now_inside && p.freeze_alpha > 0.0 && self.alpha[k] < p.freeze_alpha {
-                self.frozen[k] = true;
-            }
-        }
-        self.step += 1;
-        max_speed
-    }
-
     /// Evolves to equilibrium or the step cap, calling `on_step` after every step.
     pub fn run(&mut self, hull: &VisualHull, mut on_step: impl FnMut(&Membrane)) -> Outcome {
         let mut max_speed = f64::INFINITY;
@@ -287,79 +292,4 @@ impl Membrane {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::camera::Intrinsics;
-    use crate::mesh::{builtin, Solid};
-    use crate::render::{render, Scene, SceneStyle};
-    use crate::silhouette::from_mask;
-    use crate::stations::StationLayout;
-
-    fn setup(mesh: &Mesh) -> (VisualHull, Ellipsoid) {
-        let scene = Scene::new(mesh, SceneStyle::default());
-        let i = Intrinsics::from_vertical_fov(640, 480, 40f64.to_radians());
-        let c = mesh.aabb().center();
-        let mut hull_views = Vec::new();
-        let mut boxes = Vec::new();
-        for cam in StationLayout::paper13().cameras(i, c, 0.3) {
-            let m = render(&scene, &cam, 0).mask;
-            boxes.push((cam, from_mask(&m).unwrap().bbox));
-            hull_views.push((cam, m));
-        }
-        let table = Some([0.0, 0.0, 1.0, 0.0]);
-        let pre = crate::preshape::preshape(&boxes, table, 0.05).unwrap();
-        (VisualHull::new(hull_views, table), pre.ellipsoid)
-    }
-
-    #[test]
-    fn the_grid_has_the_papers_size_and_topology() {
-        let e = Ellipsoid {
-            centre: Vec3::zeros(),
-            axes: nalgebra::Matrix3::identity(),
-            semi_axes: Vec3::new(0.05, 0.04, 0.03),
-        };
-        let m = Membrane::on_ellipsoid(&e, MembraneParams::default());
-        assert_eq!(m.len(), 1523);
-        assert_eq!(m.neighbours(0).len(), 39);
-        assert!((1..m.len() - 1).all(|k| m.neighbours(k).len() == 4));
-        // springs are symmetric
-        for k in 0..m.len() {
-            for &n in m.neighbours(k) {
-                assert!(m.neighbours(n as usize).contains(&(k as u32)));
-            }
-        }
-        // normals point outward and the mesh encloses the ellipsoid's volume
-        for (p, n) in m.positions().iter().zip(m.normals()) {
-            assert!(p.dot(&n) > 0.0);
-        }
-        let (v, _) = crate::mesh::measure::volume_centroid(&m.mesh(), 100);
-        let exact = 4.0 / 3.0 * PI * 0.05 * 0.04 * 0.03;
-        assert!((v / exact - 1.0).abs() < 0.02, "{v} vs {exact}");
-    }
-
-    #[test]
-    fn the_membrane_settles_on_the_hull_of_a_box_and_wraps_it() {
-        let mesh = builtin::cuboid(Vec3::new(0.06, 0.05, 0.07));
-        let (hull, ellipsoid) = setup(&mesh);
-        let params = MembraneParams::default();
-        let mut m = Membrane::on_ellipsoid(&ellipsoid, params);
-        let out = m.run(&hull, |_| {});
-        assert!(out.converged, "{out:?}");
-        let solid = Solid::new(&mesh).unwrap();
-        let (mut deepest, mut in_object, mut far): (f64, f64, f64) = (0.0, 0.0, 0.0);
-        for p in m.positions() {
-            deepest = deepest.max(-hull.signed_distance(p));
-            in_object = in_object.max(-solid.signed_distance(p));
-            far = far.max(solid.signed_distance(p));
-        }
-        eprintln!("{out:?} deepest in V {deepest} in object {in_object} farthest {far}");
-        // the wrapping bound, at the paper's n_s = 1,523
-        assert_eq!(m.len(), 1523);
-        assert!(deepest < 0.0005, "a point sits {deepest} m inside V");
-        assert!(
-            in_object < 0.0005,
-            "a point sits {in_object} m inside the object"
-        );
-        assert!(far < 0.01, "a point stays {far} m away from the object");
-    }
-}
+mod tests;
