@@ -22,11 +22,13 @@ impl Membrane {
     #[inline]
     fn elastic_force(&self, k: usize) -> Vec3 {
         let x = self.positions[k];
-        let c: Vec3 = self.neighbours[k]
+        let c: Vec3 = self
+            .grid
+            .neighbours(k)
             .iter()
             .map(|&n| self.positions[n as usize])
             .sum();
-        self.params.stiffness * (c - x * self.neighbours[k].len() as f64)
+        self.params.stiffness * (c - x * self.grid.neighbours(k).len() as f64)
     }
 
     /// The paper's dynamics (§IV) by explicit Euler with step `dt`: every point moves by
@@ -94,7 +96,7 @@ impl Membrane {
                 force -= hull_gradient(hull, &x) * attraction;
             }
             max_speed = max_speed.max(force.norm() / p.damping);
-            let springs = p.stiffness * self.neighbours[k].len() as f64;
+            let springs = p.stiffness * self.grid.neighbours(k).len() as f64;
             let target = x + force * (p.over_relaxation / springs);
             match first_inside(hull, x, target, p.max_stride, &mut self.hints[k]) {
                 Some((outside, inside)) => {

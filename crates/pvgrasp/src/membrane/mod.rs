@@ -39,14 +39,17 @@
 //! gradient flips from side to side and a point would swing across the valley for ever; as with
 //! the paper's repulsion, α starts at 1 and decays by ε each time the direction reverses.
 
-use crate::mesh::builtin::grid_triangles;
 use crate::mesh::Mesh;
 use crate::preshape::Ellipsoid;
 use crate::visual_hull::VisualHull;
 use crate::Vec3;
 use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
 
 mod dynamics;
+mod grid;
+
+pub use grid::{Grid, GridPoint};
 
 /// How the membrane's dynamics are integrated (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -117,26 +120,16 @@ impl Default for MembraneParams {
 }
 
 /// The state after a step, for a planner that reads the surface while it evolves. Point k is
-/// grid point `grid[k]`; the grid never changes, so a point keeps its identity.
+/// grid point `grid.grid_point(k)`; the grid never changes, so a point keeps its identity.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Snapshot {
     pub step: usize,
+    /// The grid (shared by every snapshot of one membrane).
+    pub grid: Arc<Grid>,
     /// Positions (m).
     pub positions: Vec<Vec3>,
     /// Outward unit normals.
     pub normals: Vec<Vec3>,
-}
-
-/// Where a grid point sits: a pole, or (meridian i, parallel j).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GridPoint {
-    North,
-    South,
-    /// Meridian index i (wraps) and parallel index j (0 nearest the north pole).
-    Grid {
-        i: usize,
-        j: usize,
-    },
 }
 
 /// The membrane.
@@ -147,8 +140,7 @@ pub struct Membrane {
     alpha: Vec<f64>,
     inside: Vec<bool>,
     frozen: Vec<bool>,
-    neighbours: Vec<Vec<u32>>,
-    triangles: Vec<[u32; 3]>,
+    grid: Arc<Grid>,
     step: usize,
     /// Per point, the hull view that last rejected it (the hull's query hint).
     hints: Vec<usize>,
@@ -166,7 +158,8 @@ pub struct Outcome {
 impl Membrane {
     /// The membrane laid on `ellipsoid` (see the module documentation).
     pub fn on_ellipsoid(ellipsoid: &Ellipsoid, params: MembraneParams) -> Self {
-        let (nm, np) = (params.meridians.max(3), params.parallels.max(2));
+        let grid = Grid::new(params.meridians, params.parallels);
+        let (nm, np) = (grid.meridians, grid.parallels);
         let mut positions = vec![ellipsoid.point(0.0, 0.0)];
         for j in 1..=np {
             let theta = PI * j as f64 / (np + 1) as f64;
@@ -176,27 +169,13 @@ impl Membrane {
         }
         positions.push(ellipsoid.point(PI, 0.0));
         let n = positions.len();
-        let index = |i: usize, j: usize| (1 + j * nm + i % nm) as u32;
-        let south = (n - 1) as u32;
-        let mut neighbours = vec![Vec::new(); n];
-        neighbours[0] = (0..nm).map(|i| index(i, 0)).collect();
-        neighbours[n - 1] = (0..nm).map(|i| index(i, np - 1)).collect();
-        for j in 0..np {
-            for i in 0..nm {
-                let north = if j == 0 { 0 } else { index(i, j - 1) };
-                let down = if j + 1 == np { south } else { index(i, j + 1) };
-                neighbours[index(i, j) as usize] =
-                    vec![index(i + nm - 1, j), index(i + 1, j), north, down];
-            }
-        }
         Self {
             params,
             alpha: vec![1.0; n],
             inside: vec![false; n],
             frozen: vec![false; n],
             hints: vec![0; n],
-            triangles: grid_triangles(np, nm),
-            neighbours,
+            grid: Arc::new(grid),
             positions,
             step: 0,
         }
@@ -212,22 +191,19 @@ impl Membrane {
         self.positions.is_empty()
     }
 
+    /// The grid: indices, springs, triangles.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
     /// Where point `k` sits on the grid.
     pub fn grid_point(&self, k: usize) -> GridPoint {
-        let nm = self.params.meridians.max(3);
-        match k {
-            0 => GridPoint::North,
-            k if k + 1 == self.len() => GridPoint::South,
-            k => GridPoint::Grid {
-                i: (k - 1) % nm,
-                j: (k - 1) / nm,
-            },
-        }
+        self.grid.grid_point(k)
     }
 
     /// The grid neighbours of point `k` (four, or n_m for a pole).
     pub fn neighbours(&self, k: usize) -> &[u32] {
-        &self.neighbours[k]
+        self.grid.neighbours(k)
     }
 
     /// Positions (m).
@@ -242,28 +218,19 @@ impl Membrane {
 
     /// Outward unit normals: the area-weighted normals of the grid's triangles at each point.
     pub fn normals(&self) -> Vec<Vec3> {
-        let mut n = vec![Vec3::zeros(); self.len()];
-        for t in &self.triangles {
-            let [a, b, c] = t.map(|i| self.positions[i as usize]);
-            let w = (b - a).cross(&(c - a));
-            for &i in t {
-                n[i as usize] += w;
-            }
-        }
-        n.into_iter()
-            .map(|v| v.try_normalize(1e-30).unwrap_or_else(Vec3::z))
-            .collect()
+        self.grid.normals(&self.positions)
     }
 
     /// The closed triangle mesh of the grid (poles as fans).
     pub fn mesh(&self) -> Mesh {
-        Mesh::single(self.positions.clone(), self.triangles.clone())
+        Mesh::single(self.positions.clone(), self.grid.triangles().to_vec())
     }
 
     /// The current state.
     pub fn snapshot(&self) -> Snapshot {
         Snapshot {
             step: self.step,
+            grid: Arc::clone(&self.grid),
             positions: self.positions.clone(),
             normals: self.normals(),
         }

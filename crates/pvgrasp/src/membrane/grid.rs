@@ -1,0 +1,132 @@
+//! The membrane's fixed topology (§IV): n_m meridians × n_p parallels and two poles; only the
+//! meridian index wraps, and each pole is tied to every point of the nearest parallel.
+
+use crate::mesh::builtin::grid_triangles;
+use crate::Vec3;
+
+/// Where a grid point sits: a pole, or (meridian i, parallel j).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum GridPoint {
+    North,
+    South,
+    /// Meridian index i (wraps) and parallel index j (0 nearest the north pole).
+    Grid {
+        i: usize,
+        j: usize,
+    },
+}
+
+/// The grid: point indices, springs and triangles. Point 0 is the north pole, then the
+/// parallels from north to south, each meridian by meridian, then the south pole.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    /// n_m.
+    pub meridians: usize,
+    /// n_p.
+    pub parallels: usize,
+    neighbours: Vec<Vec<u32>>,
+    triangles: Vec<[u32; 3]>,
+}
+
+impl Grid {
+    /// The grid of `meridians` ≥ 3 by `parallels` ≥ 2 (smaller values are raised to those).
+    pub fn new(meridians: usize, parallels: usize) -> Self {
+        let (nm, np) = (meridians.max(3), parallels.max(2));
+        let n = nm * np + 2;
+        let index = |i: usize, j: usize| (1 + j * nm + i % nm) as u32;
+        let south = (n - 1) as u32;
+        let mut neighbours = vec![Vec::new(); n];
+        neighbours[0] = (0..nm).map(|i| index(i, 0)).collect();
+        neighbours[n - 1] = (0..nm).map(|i| index(i, np - 1)).collect();
+        for j in 0..np {
+            for i in 0..nm {
+                let north = if j == 0 { 0 } else { index(i, j - 1) };
+                let down = if j + 1 == np { south } else { index(i, j + 1) };
+                neighbours[index(i, j) as usize] =
+                    vec![index(i + nm - 1, j), index(i + 1, j), north, down];
+            }
+        }
+        Self {
+            meridians: nm,
+            parallels: np,
+            triangles: grid_triangles(np, nm),
+            neighbours,
+        }
+    }
+
+    /// The number of points, n_s = n_m n_p + 2.
+    pub fn len(&self) -> usize {
+        self.neighbours.len()
+    }
+
+    /// Whether the grid has no points (never).
+    pub fn is_empty(&self) -> bool {
+        self.neighbours.is_empty()
+    }
+
+    /// Where point `k` sits on the grid.
+    pub fn grid_point(&self, k: usize) -> GridPoint {
+        match k {
+            0 => GridPoint::North,
+            k if k + 1 == self.len() => GridPoint::South,
+            k => GridPoint::Grid {
+                i: (k - 1) % self.meridians,
+                j: (k - 1) / self.meridians,
+            },
+        }
+    }
+
+    /// The index of grid point `g` (the meridian index wraps); `None` past the last parallel.
+    pub fn index(&self, g: GridPoint) -> Option<usize> {
+        match g {
+            GridPoint::North => Some(0),
+            GridPoint::South => Some(self.len() - 1),
+            GridPoint::Grid { i, j } if j < self.parallels => {
+                Some(1 + j * self.meridians + i % self.meridians)
+            }
+            GridPoint::Grid { .. } => None,
+        }
+    }
+
+    /// The points tied to point `k` by springs (four, or n_m for a pole).
+    pub fn neighbours(&self, k: usize) -> &[u32] {
+        &self.neighbours[k]
+    }
+
+    /// The triangles of the closed surface (poles as fans), wound outward.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// Outward unit normals of the surface through `positions` (m): the area-weighted normals
+    /// of the triangles at each point.
+    pub fn normals(&self, positions: &[Vec3]) -> Vec<Vec3> {
+        let mut n = vec![Vec3::zeros(); self.len()];
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            let w = (b - a).cross(&(c - a));
+            for &i in t {
+                n[i as usize] += w;
+            }
+        }
+        n.into_iter()
+            .map(|v| v.try_normalize(1e-30).unwrap_or_else(Vec3::z))
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn indices_and_grid_points_are_inverse() {
+        let g = Grid::new(39, 39);
+        assert_eq!(g.len(), 1523);
+        for k in 0..g.len() {
+            assert_eq!(g.index(g.grid_point(k)), Some(k));
+        }
+        assert_eq!(g.index(GridPoint::Grid { i: 39, j: 0 }), Some(1));
+        assert_eq!(g.index(GridPoint::Grid { i: 0, j: 39 }), None);
+    }
+}
