@@ -21,12 +21,14 @@
 //! - [`visual_hull`]: the visual hull V and its signed distance estimate (§IV).
 //! - [`membrane`]: the elastic membrane that shrinks onto the visual hull (§IV).
 //! - [`reconstruction`]: preshape, hull and membrane together: the object's surface.
+//! - [`hand`]: the hand from URDF: kinematics, hand preshaping, barrier forces (§III-C, §V-B).
 //! - [`fidelity`]: a reconstruction measured against the carved exact hull and the true object.
 
 pub mod acquisition;
 pub mod camera;
 pub mod capture;
 pub mod fidelity;
+pub mod hand;
 pub mod membrane;
 pub mod mesh;
 pub mod preshape;
