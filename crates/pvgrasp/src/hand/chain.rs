@@ -252,14 +252,11 @@ impl Chain {
     }
 
     fn descend(&self, target: &Vec3, mut q: DVector<f64>, opts: &IkOptions) -> IkSolution {
+        let mut boost = 1.0;
         for it in 0..opts.max_iterations {
             let (p, jac) = self.jacobian(&q);
             let e = target - p;
             let residual = e.norm();
-            // damping fades as the target nears (λ ∝ the residual below 1 cm), so that the
-            // last iterations converge like Gauss–Newton
-            let lambda = opts.damping * (residual / 0.01).min(1.0);
-            let lambda2 = lambda * lambda;
             if residual <= opts.tolerance {
                 return IkSolution {
                     q,
@@ -268,40 +265,25 @@ impl Chain {
                     iterations: it,
                 };
             }
-            let mut free: Vec<bool> = vec![true; self.dof()];
-            let mut dq = DVector::zeros(self.dof());
-            for _ in 0..=self.dof() {
-                let mut j = jac.clone();
-                for (c, f) in free.iter().enumerate() {
-                    if !f {
-                        j.column_mut(c).fill(0.0);
-                    }
-                }
-                let jjt = &j * j.transpose() + DMatrix::identity(3, 3) * lambda2;
-                let Some(inv) = jjt.try_inverse() else { break };
-                dq = j.transpose() * (inv * DVector::from_column_slice(e.as_slice()));
-                // at most 0.3 rad (or 3 cm) per iteration: the linearisation holds
-                let largest = dq.amax();
-                if largest > 0.3 {
-                    dq *= 0.3 / largest;
-                }
-                let mut blocked = false;
-                for (c, a) in self.actuated.iter().enumerate() {
-                    let next = q[c] + dq[c];
-                    if free[c] && (next < a.lower || next > a.upper) {
-                        let at_limit = (q[c] - a.lower).abs() < 1e-12 && dq[c] < 0.0
-                            || (q[c] - a.upper).abs() < 1e-12 && dq[c] > 0.0;
-                        if at_limit {
-                            free[c] = false;
-                            blocked = true;
-                        }
-                    }
-                }
-                if !blocked {
-                    break;
-                }
+            // damping fades as the target nears (λ ∝ the residual below 1 cm), so that the
+            // last iterations converge like Gauss–Newton; it grows again after a failed step
+            let lambda = boost * opts.damping * (residual / 0.01).min(1.0);
+            // the damped step within the joint limits and a 0.3 rad (or m) trust region
+            let lo = DVector::from_fn(self.dof(), |c, _| (self.actuated[c].lower - q[c]).max(-0.3));
+            let hi = DVector::from_fn(self.dof(), |c, _| (self.actuated[c].upper - q[c]).min(0.3));
+            let h = jac.transpose() * &jac
+                + DMatrix::identity(self.dof(), self.dof()) * lambda * lambda;
+            let g = jac.transpose() * DVector::from_column_slice(e.as_slice());
+            let dq = box_qp(&h, &g, &lo, &hi);
+            let next = self.clamp(&(&q + dq));
+            if (target - self.fingertip(&next)).norm() < residual {
+                q = next;
+                boost = 1.0;
+            } else if boost < 1e6 {
+                boost *= 10.0;
+            } else {
+                break;
             }
-            q = self.clamp(&(q + dq));
         }
         let residual = (target - self.fingertip(&q)).norm();
         IkSolution {
@@ -311,4 +293,69 @@ impl Chain {
             iterations: opts.max_iterations,
         }
     }
+}
+
+/// The minimiser of ½ xᵀ H x − gᵀ x over the box lo ≤ x ≤ hi (H positive definite, lo ≤ 0 ≤
+/// hi), by a primal active-set method (as Lawson and Hanson's, for the few variables of a
+/// finger): solve with the bound variables fixed, step back to the box where the solution
+/// leaves it and fix the variable that left, release a fixed variable whose multiplier has the
+/// wrong sign; exact after finitely many changes.
+fn box_qp(
+    h: &DMatrix<f64>,
+    g: &DVector<f64>,
+    lo: &DVector<f64>,
+    hi: &DVector<f64>,
+) -> DVector<f64> {
+    let n = g.len();
+    let mut x = DVector::zeros(n);
+    let mut fixed = vec![false; n];
+    for _ in 0..4 * n + 4 {
+        let free: Vec<usize> = (0..n).filter(|&c| !fixed[c]).collect();
+        let mut candidate = x.clone();
+        if !free.is_empty() {
+            let hf = DMatrix::from_fn(free.len(), free.len(), |r, c| h[(free[r], free[c])]);
+            let rhs = DVector::from_fn(free.len(), |r, _| {
+                g[free[r]]
+                    - (0..n)
+                        .filter(|&c| fixed[c])
+                        .map(|c| h[(free[r], c)] * x[c])
+                        .sum::<f64>()
+            });
+            let Some(sol) = hf.cholesky().map(|ch| ch.solve(&rhs)) else {
+                return x;
+            };
+            for (k, &c) in free.iter().enumerate() {
+                candidate[c] = sol[k];
+            }
+        }
+        // how far toward the candidate the box allows
+        let mut alpha = 1.0;
+        let mut blocking = None;
+        for &c in &free {
+            let d = candidate[c] - x[c];
+            let room = if d > 0.0 { hi[c] - x[c] } else { lo[c] - x[c] };
+            if d != 0.0 && room / d < alpha {
+                alpha = (room / d).max(0.0);
+                blocking = Some(c);
+            }
+        }
+        x += (&candidate - &x) * alpha;
+        if let Some(c) = blocking {
+            x[c] = if candidate[c] > x[c] { hi[c] } else { lo[c] };
+            fixed[c] = true;
+            continue;
+        }
+        // optimal on the free variables: release a bound one whose multiplier points inward
+        let w = g - h * &x;
+        let release = (0..n)
+            .filter(|&c| fixed[c])
+            .map(|c| (c, if x[c] >= hi[c] { -w[c] } else { w[c] }))
+            .filter(|&(_, m)| m > 1e-15)
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        match release {
+            Some((c, _)) => fixed[c] = false,
+            None => return x,
+        }
+    }
+    x
 }

@@ -12,6 +12,12 @@
 //! - Each fingertip target is the grasp point moved out along the ellipsoid's normal by the
 //!   safety distance δ_f plus the fingertip radius, so that the fingertip sphere stays δ_f off
 //!   the surface (§V).
+//! - The ellipsoid wraps the polyhedron P of the silhouettes' boxes, so it is much larger than
+//!   the object (for the 11 cm teddy bear its semi-axes are 11, 7 and 4 cm): a human-sized
+//!   hand cannot reach round its equator. When no pose reaches the grasp plane through the
+//!   centre (or, for a flat object, that plane puts a fingertip below the table), the plane is
+//!   moved toward the palm in steps of `plane_step`, still normal to the approach, the grasp
+//!   still equilateral about the section's centre; `plane_offset` in the result says how far.
 //! - The palm sits on the approach axis, its approach axis along it, at a standoff beyond the
 //!   object's extent along the axis; the roll about the axis and the standoff are searched
 //!   (the pattern's phase following the fingers' base azimuths), and the pose whose fingers all
@@ -36,6 +42,9 @@ pub struct PreshapeOptions {
     pub standoff_range: f64,
     /// The fingertip spheres must stay this far above the table (m).
     pub table_clearance: f64,
+    /// Step of the grasp plane's shift toward the palm when the centre plane is out of reach
+    /// (m; see the module documentation).
+    pub plane_step: f64,
 }
 
 impl Default for PreshapeOptions {
@@ -46,6 +55,7 @@ impl Default for PreshapeOptions {
             standoff_step: 0.005,
             standoff_range: 0.15,
             table_clearance: 0.005,
+            plane_step: 0.005,
         }
     }
 }
@@ -69,6 +79,9 @@ pub struct HandPreshape {
     pub joints: Vec<DVector<f64>>,
     /// The least manipulability of the grasping fingers, relative to their typical values.
     pub manipulability: f64,
+    /// How far the grasp plane was moved from the centre toward the palm (m; 0: the paper's
+    /// plane through the centre).
+    pub plane_offset: f64,
 }
 
 /// Why no preshape was found.
@@ -80,6 +93,8 @@ pub enum HandPreshapeError {
         "no palm pose lets every finger reach its initial target (best: finger {finger} {residual_mm:.1} mm short)"
     )]
     Unreachable { finger: usize, residual_mm: f64 },
+    #[error("every grasp plane within the object's extent puts a fingertip below the table")]
+    BelowTable,
 }
 
 /// Unit vectors (u, v) spanning the plane normal to `a`, right-handed with it, u along the
@@ -91,13 +106,35 @@ fn plane_basis(a: &Vec3, hint: &Vec3) -> (Vec3, Vec3) {
     (u, a.cross(&u))
 }
 
-/// The point of `e` on the ray from its centre along unit `d`, and the outward normal there.
-fn on_ellipsoid(e: &Ellipsoid, d: &Vec3) -> (Vec3, Vec3) {
+/// The point where the ray from `from` (inside `e`) along unit `d` leaves the ellipsoid, and
+/// the outward normal there.
+fn on_ellipsoid(e: &Ellipsoid, from: &Vec3, d: &Vec3) -> (Vec3, Vec3) {
     let inv_sq = Matrix3::from_diagonal(&e.semi_axes.map(|s| 1.0 / (s * s)));
     let m = e.axes * inv_sq * e.axes.transpose();
-    let t = 1.0 / d.dot(&(m * d)).sqrt();
-    let p = e.centre + d * t;
+    let r = from - e.centre;
+    let (a, b, k) = (d.dot(&(m * d)), d.dot(&(m * r)), r.dot(&(m * r)));
+    let t = (-b + (b * b - a * (k - 1.0)).max(0.0).sqrt()) / a;
+    let p = from + d * t;
     (p, (m * (p - e.centre)).normalize())
+}
+
+/// Everything the pose search of one grasp plane needs.
+struct Search<'a> {
+    hand: &'a Hand,
+    ellipsoid: &'a Ellipsoid,
+    fingers: &'a [usize],
+    approach: Vec3,
+    u: Vec3,
+    v: Vec3,
+    /// Rotation taking the hand's approach axis onto `approach`.
+    align: UnitQuaternion<f64>,
+    least_standoff: f64,
+    /// Fingertip target offset from the surface (m): δ_f + fingertip radius.
+    offset: f64,
+    /// An upper bound of each finger's reach from its first joint (m).
+    reach: Vec<f64>,
+    opts: &'a PreshapeOptions,
+    ik: IkOptions,
 }
 
 /// The preshape of `hand` around `ellipsoid` with `fingers` (indices into the hand's fingers,
@@ -126,130 +163,229 @@ pub fn preshape_hand(
             a * p.x + b * p.y + c * p.z + d >= hand.fingertip_radius + opts.table_clearance
         })
     };
-    let lowest_ok = |a: &Vec3| {
+    let ring = |a: &Vec3, from: &Vec3| {
         let (u, v) = plane_basis(a, &major);
         (0..36).all(|k| {
             let phi = TAU * k as f64 / 36.0;
-            let (p, nrm) = on_ellipsoid(ellipsoid, &(u * phi.cos() + v * phi.sin()));
+            let (p, nrm) = on_ellipsoid(ellipsoid, from, &(u * phi.cos() + v * phi.sin()));
             above_table(&(p + nrm * offset))
         })
     };
-    let (approach, from_above) = if lowest_ok(&along_major) {
+    let (approach, from_above) = if ring(&along_major, &ellipsoid.centre) {
         (along_major, false)
     } else {
         (-up, true)
     };
     let (u, v) = plane_basis(&approach, &major);
     // the object's extent toward the palm: the support of the ellipsoid along −approach
-    let (far, _) = on_ellipsoid(ellipsoid, &(-approach));
+    let (far, _) = on_ellipsoid(ellipsoid, &ellipsoid.centre, &(-approach));
     let reach_back = (far - ellipsoid.centre).dot(&(-approach)).abs();
-    let least_standoff = reach_back + opts.safety_distance;
     let align =
         UnitQuaternion::rotation_between(&hand.approach_axis, &approach).unwrap_or_else(|| {
             let axis = plane_basis(&approach, &Vec3::x()).0;
             UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), std::f64::consts::PI)
         });
-    let ik = IkOptions {
-        tolerance: 1e-4,
-        max_iterations: 60,
-        restarts: 6,
-        ..IkOptions::default()
+    let reach = hand
+        .fingers
+        .iter()
+        .map(|f| {
+            let c = &f.chain;
+            let links: f64 = c.joints[1..]
+                .iter()
+                .map(|j| j.origin.translation.vector.norm())
+                .sum();
+            // plus the travel of prismatic joints
+            let slides: f64 = c
+                .joints
+                .iter()
+                .filter(|j| j.motion == super::Motion::Prismatic)
+                .map(|j| {
+                    let (k, scale, shift) = match j.drive {
+                        super::Drive::Actuated(k) => (k, 1.0, 0.0),
+                        super::Drive::Mimic {
+                            of,
+                            multiplier,
+                            offset,
+                        } => (of, multiplier.abs(), offset.abs()),
+                    };
+                    let a = &c.actuated[k];
+                    scale * a.upper.abs().max(a.lower.abs()) + shift
+                })
+                .sum();
+            links + c.tip.translation.vector.norm() + slides
+        })
+        .collect();
+    let search = Search {
+        hand,
+        ellipsoid,
+        fingers,
+        approach,
+        u,
+        v,
+        align,
+        least_standoff: reach_back + opts.safety_distance,
+        offset,
+        reach,
+        opts,
+        ik: IkOptions {
+            tolerance: 1e-4,
+            max_iterations: 60,
+            restarts: 6,
+            ..IkOptions::default()
+        },
     };
-    let mut best: Option<HandPreshape> = None;
     let mut closest = (fingers[0], f64::INFINITY);
-    let standoffs = (opts.standoff_range / opts.standoff_step).ceil() as usize;
-    for r in 0..opts.rolls.max(1) {
-        let roll = TAU * r as f64 / opts.rolls.max(1) as f64;
-        let rotation =
-            UnitQuaternion::from_axis_angle(&Unit::new_normalize(approach), roll) * align;
-        // the pattern's phase: the circular mean of the fingers' base azimuths less their slots
-        let (mut sx, mut sy) = (0.0, 0.0);
-        for (i, &f) in fingers.iter().enumerate() {
-            let base = rotation * hand.fingers[f].chain.joints[0].origin.translation.vector;
-            let azimuth = base.dot(&v).atan2(base.dot(&u)) - TAU * i as f64 / n as f64;
-            sx += azimuth.cos();
-            sy += azimuth.sin();
-        }
-        let phase = sy.atan2(sx);
-        let mut contacts = Vec::with_capacity(n);
-        let mut normals = Vec::with_capacity(n);
-        for i in 0..n {
-            let phi = phase + TAU * i as f64 / n as f64;
-            let (p, nrm) = on_ellipsoid(ellipsoid, &(u * phi.cos() + v * phi.sin()));
-            contacts.push(p);
-            normals.push(nrm);
-        }
-        let targets: Vec<Vec3> = contacts
-            .iter()
-            .zip(&normals)
-            .map(|(p, nrm)| p + nrm * offset)
-            .collect();
-        if !targets.iter().all(above_table) {
+    let mut any_above = false;
+    let planes = (reach_back / opts.plane_step.max(1e-4)).floor() as usize;
+    for k in 0..planes.max(1) {
+        let h = k as f64 * opts.plane_step;
+        let from = ellipsoid.centre - approach * h;
+        if !ring(&approach, &from) {
             continue;
         }
-        let mut joints: Vec<DVector<f64>> =
-            hand.fingers.iter().map(|f| f.chain.mid_range()).collect();
-        for s in 0..=standoffs {
-            let standoff = least_standoff + s as f64 * opts.standoff_step;
-            let palm = Isometry3::from_parts(
-                Translation3::from(ellipsoid.centre - approach * standoff),
-                rotation,
-            );
-            let to_palm = palm.inverse();
-            let mut ok = true;
-            let mut least = f64::INFINITY;
-            for (i, &f) in fingers.iter().enumerate() {
-                let chain = &hand.fingers[f].chain;
-                let target = (to_palm * nalgebra::Point3::from(targets[i])).coords;
-                let sol = chain.inverse(&target, &joints[f], &ik);
-                if !sol.reached {
-                    if sol.residual < closest.1 {
-                        closest = (f, sol.residual);
-                    }
-                    ok = false;
-                    break;
-                }
-                least = least
-                    .min(chain.manipulability(&sol.q) / hand.fingers[f].typical_manipulability);
-                joints[f] = sol.q;
-            }
-            if !ok {
-                continue;
-            }
-            let active: Vec<(usize, &DVector<f64>)> =
-                fingers.iter().map(|&f| (f, &joints[f])).collect();
-            if fingers_collide(hand, &active).is_some() {
-                continue;
-            }
-            if best
-                .as_ref()
-                .is_none_or(|b| least > b.manipulability + 1e-9)
-            {
-                best = Some(HandPreshape {
-                    approach,
-                    from_above,
-                    palm,
-                    fingers: fingers.to_vec(),
-                    contacts: contacts.clone(),
-                    normals: normals.clone(),
-                    targets: targets.clone(),
-                    joints: joints.clone(),
-                    manipulability: least,
-                });
-            }
+        any_above = true;
+        if let Some(mut best) = search.plane(h, &mut closest, above_table) {
+            best.from_above = from_above;
+            park_idle_fingers(hand, ellipsoid, &mut best);
+            return Ok(best);
         }
     }
-    let mut best = best.ok_or(HandPreshapeError::Unreachable {
-        finger: closest.0,
-        residual_mm: closest.1 * 1e3,
-    })?;
-    park_idle_fingers(hand, ellipsoid, &mut best);
-    Ok(best)
+    Err(if any_above {
+        HandPreshapeError::Unreachable {
+            finger: closest.0,
+            residual_mm: closest.1 * 1e3,
+        }
+    } else {
+        HandPreshapeError::BelowTable
+    })
+}
+
+impl Search<'_> {
+    /// The best pose for the grasp plane `h` (m) toward the palm from the centre: over the
+    /// rolls and standoffs, every finger reached, no collisions, the largest least
+    /// manipulability. `closest` keeps the nearest miss (finger, residual in m).
+    fn plane(
+        &self,
+        h: f64,
+        closest: &mut (usize, f64),
+        above_table: impl Fn(&Vec3) -> bool,
+    ) -> Option<HandPreshape> {
+        let (hand, fingers, n) = (self.hand, self.fingers, self.fingers.len());
+        let from = self.ellipsoid.centre - self.approach * h;
+        let mut best: Option<HandPreshape> = None;
+        let standoffs = (self.opts.standoff_range / self.opts.standoff_step).ceil() as usize;
+        let rolls = self.opts.rolls.max(1);
+        for r in 0..rolls {
+            let roll = TAU * r as f64 / rolls as f64;
+            let rotation =
+                UnitQuaternion::from_axis_angle(&Unit::new_normalize(self.approach), roll)
+                    * self.align;
+            // the pattern's phase: the circular mean of the fingers' base azimuths less their
+            // slots
+            let (mut sx, mut sy) = (0.0, 0.0);
+            for (i, &f) in fingers.iter().enumerate() {
+                let base = rotation * hand.fingers[f].chain.joints[0].origin.translation.vector;
+                let azimuth =
+                    base.dot(&self.v).atan2(base.dot(&self.u)) - TAU * i as f64 / n as f64;
+                sx += azimuth.cos();
+                sy += azimuth.sin();
+            }
+            let phase = sy.atan2(sx);
+            let (contacts, normals): (Vec<Vec3>, Vec<Vec3>) = (0..n)
+                .map(|i| {
+                    let phi = phase + TAU * i as f64 / n as f64;
+                    on_ellipsoid(
+                        self.ellipsoid,
+                        &from,
+                        &(self.u * phi.cos() + self.v * phi.sin()),
+                    )
+                })
+                .unzip();
+            let targets: Vec<Vec3> = contacts
+                .iter()
+                .zip(&normals)
+                .map(|(p, nrm)| p + nrm * self.offset)
+                .collect();
+            if !targets.iter().all(&above_table) {
+                continue;
+            }
+            let mut joints: Vec<DVector<f64>> =
+                hand.fingers.iter().map(|f| f.chain.mid_range()).collect();
+            for s in 0..=standoffs {
+                let standoff = self.least_standoff + s as f64 * self.opts.standoff_step;
+                let palm = Isometry3::from_parts(
+                    Translation3::from(self.ellipsoid.centre - self.approach * standoff),
+                    rotation,
+                );
+                let Some(least) = self.reach_all(&palm, &targets, &mut joints, closest) else {
+                    continue;
+                };
+                let active: Vec<(usize, &DVector<f64>)> =
+                    fingers.iter().map(|&f| (f, &joints[f])).collect();
+                if fingers_collide(hand, &active).is_some() {
+                    continue;
+                }
+                if best
+                    .as_ref()
+                    .is_none_or(|b| least > b.manipulability + 1e-9)
+                {
+                    best = Some(HandPreshape {
+                        approach: self.approach,
+                        from_above: false,
+                        palm,
+                        fingers: fingers.to_vec(),
+                        contacts: contacts.clone(),
+                        normals: normals.clone(),
+                        targets: targets.clone(),
+                        joints: joints.clone(),
+                        manipulability: least,
+                        plane_offset: h,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    /// IK of every grasping finger to its target with the palm at `palm`, warm-started from and
+    /// written to `joints`; the least relative manipulability, or `None` if a finger misses.
+    fn reach_all(
+        &self,
+        palm: &Isometry3<f64>,
+        targets: &[Vec3],
+        joints: &mut [DVector<f64>],
+        closest: &mut (usize, f64),
+    ) -> Option<f64> {
+        let to_palm = palm.inverse();
+        let mut least = f64::INFINITY;
+        for (i, &f) in self.fingers.iter().enumerate() {
+            let finger = &self.hand.fingers[f];
+            let target = (to_palm * nalgebra::Point3::from(targets[i])).coords;
+            let base = finger.chain.joints[0].origin.translation.vector;
+            if (target - base).norm() > self.reach[f] {
+                let short = (target - base).norm() - self.reach[f];
+                if short < closest.1 {
+                    *closest = (f, short);
+                }
+                return None;
+            }
+            let sol = finger.chain.inverse(&target, &joints[f], &self.ik);
+            if !sol.reached {
+                if sol.residual < closest.1 {
+                    *closest = (f, sol.residual);
+                }
+                return None;
+            }
+            least = least.min(finger.chain.manipulability(&sol.q) / finger.typical_manipulability);
+            joints[f] = sol.q;
+        }
+        Some(least)
+    }
 }
 
 /// Puts every finger that does not take part where it is farthest from the grasping fingers
-/// and clear of the object (no link point inside the ellipsoid enlarged by 20 %): the best of
-/// its mid-range and 63 seeded configurations.
+/// and clear of the object (no link point inside the ellipsoid): the best of its mid-range,
+/// its joint-range corners and 47 seeded random configurations.
 fn park_idle_fingers(hand: &Hand, ellipsoid: &Ellipsoid, pre: &mut HandPreshape) {
     let mut rng = crate::rng::SplitMix64::new(0x1d1e);
     for f in 0..hand.fingers.len() {
@@ -257,36 +393,54 @@ fn park_idle_fingers(hand: &Hand, ellipsoid: &Ellipsoid, pre: &mut HandPreshape)
             continue;
         }
         let chain = &hand.fingers[f].chain;
-        let active: Vec<Vec<super::Capsule>> = pre
+        let active: Vec<super::Capsule> = pre
             .fingers
             .iter()
-            .map(|&g| super::capsules(hand, g, &pre.joints[g]))
+            .flat_map(|&g| super::capsules(hand, g, &pre.joints[g]))
             .collect();
-        let clearance = |q: &DVector<f64>| {
+        // candidates rank by: clear of the grasping fingers, then clear of the object (no
+        // link point inside the ellipsoid), then the gap to the grasping fingers
+        let rank = |q: &DVector<f64>| {
             let own = super::capsules(hand, f, q);
             let touches_object = own.iter().any(|c| {
                 [c.a, (c.a + c.b) * 0.5, c.b]
                     .iter()
-                    .any(|p| ellipsoid.level(&(pre.palm * nalgebra::Point3::from(*p)).coords) < 1.2)
+                    .any(|p| ellipsoid.level(&(pre.palm * nalgebra::Point3::from(*p)).coords) < 1.0)
             });
-            if touches_object {
-                return f64::NEG_INFINITY;
-            }
-            active
+            let gap = active
                 .iter()
-                .flatten()
                 .flat_map(|c| own.iter().map(move |o| o.gap(c)))
-                .fold(f64::INFINITY, f64::min)
+                .fold(f64::INFINITY, f64::min);
+            (gap >= 0.0, !touches_object, gap)
         };
-        let mid = chain.mid_range();
-        let mut best = (mid.clone(), clearance(&mid));
-        for _ in 0..63 {
-            let q = chain.random_configuration(&mut rng);
-            let c = clearance(&q);
-            if c > best.1 {
-                best = (q, c);
-            }
+        let dof = chain.dof().min(10);
+        let corners = (0..1usize << dof).map(|bits| {
+            DVector::from_fn(chain.dof(), |k, _| {
+                let (l, u) = chain.actuated[k].bounded_range();
+                if k < dof && bits & (1 << k) != 0 {
+                    u
+                } else {
+                    l
+                }
+            })
+        });
+        let candidates = std::iter::once(chain.mid_range())
+            .chain(corners)
+            .chain((0..47).map(|_| chain.random_configuration(&mut rng)));
+        let best = candidates
+            .map(|q| {
+                let r = rank(&q);
+                (q, r)
+            })
+            .fold(
+                None::<(DVector<f64>, (bool, bool, f64))>,
+                |best, (q, r)| match best {
+                    Some(b) if b.1 >= r => Some(b),
+                    _ => Some((q, r)),
+                },
+            );
+        if let Some((q, _)) = best {
+            pre.joints[f] = q;
         }
-        pre.joints[f] = best.0;
     }
 }

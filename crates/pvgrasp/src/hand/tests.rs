@@ -320,7 +320,7 @@ fn preshaping_a_lying_object_falls_back_to_coming_from_above() {
 /// Equilateral about the centre, targets δ_f + r off the ellipsoid, reached by every finger.
 pub(crate) fn check_preshape(h: &Hand, e: &Ellipsoid, p: &HandPreshape) {
     let n = p.fingers.len();
-    let c = e.centre;
+    let c = e.centre - p.approach * p.plane_offset;
     for i in 0..n {
         let (a, b) = (p.contacts[i] - c, p.contacts[(i + 1) % n] - c);
         let angle = a.cross(&b).dot(&p.approach).atan2(a.dot(&b));
@@ -343,4 +343,87 @@ pub(crate) fn check_preshape(h: &Hand, e: &Ellipsoid, p: &HandPreshape) {
         );
         assert!(tip.z > h.fingertip_radius, "finger {f} below the table");
     }
+}
+
+const TRI_URDF: &str = include_str!("../../tests/data/tri_hand/tri_hand.urdf");
+const TRI_TOML: &str = include_str!("../../tests/data/tri_hand/tri_hand.toml");
+
+fn tri_hand_with(toml: &str, urdf: &str) -> Result<Hand, HandError> {
+    let urdf = urdf.to_string();
+    Hand::from_sources(toml, "tri_hand.toml", move |_| Ok(urdf))
+}
+
+#[test]
+fn a_hand_of_another_design_loads_and_passes_the_kinematics_checks() {
+    let h = tri_hand_with(TRI_TOML, TRI_URDF).unwrap();
+    assert_eq!(h.name, "tri_hand");
+    let names: Vec<&str> = h.fingers.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["a", "thumb", "b"]);
+    // the coupled distal joint is not actuated; the continuous one has no limits
+    assert_eq!(h.fingers[0].chain.dof(), 2);
+    assert!(matches!(
+        h.fingers[0].chain.joints[2].drive,
+        Drive::Mimic { of: 1, .. }
+    ));
+    assert_eq!(h.fingers[2].chain.dof(), 3);
+    assert!(h.fingers[2].chain.actuated[0].lower.is_infinite());
+    assert_eq!(h.fingers[1].chain.joints[0].motion, Motion::Prismatic);
+    assert_eq!(h.link_radius, h.fingertip_radius);
+    check_kinematics(&h, 1000);
+    // the thumb opposes the fingers: straight, its tip and theirs face each other across the
+    // palm (x > 0 against x < 0 in the palm frame)
+    let zero = |f: usize| DVector::zeros(h.fingers[f].chain.dof());
+    assert!(h.fingertip(1, &zero(1)).x > 0.02);
+    assert!(h.fingertip(0, &zero(0)).x < -0.02 && h.fingertip(2, &zero(2)).x < -0.02);
+}
+
+fn load_error(toml: &str, urdf: &str) -> String {
+    tri_hand_with(toml, urdf).unwrap_err().to_string()
+}
+
+#[test]
+fn bad_hands_give_clear_errors() {
+    let e = load_error(TRI_TOML, "<robot name='x'><link name='palm'/>");
+    assert!(e.starts_with("tri_hand.urdf: not a valid URDF"), "{e}");
+    let e = load_error(&TRI_TOML.replace("\"a_tip\"", "\"a_tipp\""), TRI_URDF);
+    assert_eq!(e, "tri_hand.urdf: there is no link named \"a_tipp\"");
+    let e = load_error(
+        &TRI_TOML.replace("palm_link = \"palm\"", "palm_link = \"hand\""),
+        TRI_URDF,
+    );
+    assert_eq!(e, "tri_hand.urdf: there is no link named \"hand\"");
+    // base_link is above the palm, not below it
+    let e = load_error(&TRI_TOML.replace("\"b_tip\"", "\"base_link\""), TRI_URDF);
+    assert!(
+        e.contains("\"base_link\" is not a descendant of the palm link \"palm\""),
+        "{e}"
+    );
+    let e = load_error(
+        &TRI_TOML.replace("fingertip_radius = 0.008", "fingertip_radius = -1"),
+        TRI_URDF,
+    );
+    assert!(e.contains("field fingertip_radius"), "{e}");
+    let e = load_error(&format!("{TRI_TOML}\npalm = 3\n"), TRI_URDF);
+    assert!(
+        e.starts_with("tri_hand.toml: not a valid hand.toml") && e.contains("palm"),
+        "{e}"
+    );
+    let e = load_error(
+        &TRI_TOML.replace(
+            "approach_axis = [0.0, 0.0, 1.0]",
+            "approach_axis = [0, 0, 0]",
+        ),
+        TRI_URDF,
+    );
+    assert!(e.contains("approach_axis"), "{e}");
+    let e = load_error(
+        TRI_TOML,
+        &TRI_URDF.replace("<mimic joint=\"a_flex\"", "<mimic joint=\"b_flex\""),
+    );
+    assert!(e.contains("a_curl") && e.contains("mimics b_flex"), "{e}");
+    let e = load_error(
+        TRI_TOML,
+        &TRI_URDF.replace("type=\"prismatic\"", "type=\"floating\""),
+    );
+    assert!(e.contains("t_slide") && e.contains("not supported"), "{e}");
 }
