@@ -31,6 +31,8 @@ enum Command {
     Plan(commands::plan::Args),
     /// Run the paper's experiments on the built-in teddy bear and bottle.
     Demo(commands::demo::Args),
+    /// Print the hand (built-in or HAND.toml + URDF) as JSON: fingers, joints, workspaces.
+    Hand(commands::hand::Args),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         Command::Segment(a) => commands::segment::run(a),
         Command::Plan(a) => commands::plan::run(a),
         Command::Demo(a) => commands::demo::run(a),
+        Command::Hand(a) => commands::hand::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,8 +1,10 @@
-//! Property tests of every parser: `transforms.json` and the OBJ, STL and PLY mesh readers
-//! never panic on arbitrary or corrupted input, and valid data round-trips.
+//! Property tests of every parser: `transforms.json`, the OBJ, STL and PLY mesh readers and the
+//! hand (hand.toml + URDF) never panic on arbitrary or corrupted input, and valid data
+//! round-trips.
 
 use proptest::prelude::*;
 use pvgrasp::camera::{Camera, Intrinsics};
+use pvgrasp::hand::Hand;
 use pvgrasp::mesh::builtin;
 use pvgrasp::mesh::load::{parse_obj, parse_ply, parse_stl, ply_bytes};
 use pvgrasp::views::{parse_transforms, transforms_json, FrameSpec, Transforms};
@@ -137,5 +139,29 @@ proptest! {
         }
         stl.extend(b"endsolid s\n");
         let _ = parse_stl(&mutate(stl, &edits));
+    }
+
+    #[test]
+    fn hand_loading_never_panics_on_corrupted_files(
+        edits in prop::collection::vec((any::<usize>(), any::<u8>(), any::<u8>()), 1..6),
+        which in 0u8..2,
+    ) {
+        let toml = include_str!("data/tri_hand/tri_hand.toml").as_bytes().to_vec();
+        let urdf = include_str!("data/tri_hand/tri_hand.urdf").as_bytes().to_vec();
+        let (toml, urdf) = if which == 0 {
+            (mutate(toml, &edits), urdf)
+        } else {
+            (toml, mutate(urdf, &edits))
+        };
+        let toml = String::from_utf8_lossy(&toml).into_owned();
+        let urdf = String::from_utf8_lossy(&urdf).into_owned();
+        if let Ok(hand) = Hand::from_sources(&toml, "hand.toml", |_| Ok(urdf)) {
+            // whatever loaded is usable: kinematics give finite numbers
+            for (f, finger) in hand.fingers.iter().enumerate() {
+                let q = finger.chain.mid_range();
+                let p = hand.fingertip(f, &q);
+                prop_assert!(p.iter().all(|v| v.is_finite()), "{}: {p}", finger.name);
+            }
+        }
     }
 }

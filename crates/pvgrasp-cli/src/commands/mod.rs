@@ -1,6 +1,7 @@
 //! One module per subcommand: argument definitions and the call into the library.
 
 pub mod demo;
+pub mod hand;
 pub mod plan;
 pub mod render;
 pub mod segment;

@@ -14,12 +14,14 @@
 mod barrier;
 mod chain;
 mod collision;
+mod describe;
 mod preshape;
 mod urdf;
 
 pub use barrier::{barrier_forces, BarrierGains};
 pub use chain::{ActuatedJoint, Chain, ChainJoint, Drive, IkOptions, IkSolution, Motion};
 pub use collision::{capsules, fingers_collide, Capsule};
+pub use describe::{describe, FingerDescription, HandDescription, JointDescription, Workspace};
 pub use preshape::{preshape_hand, HandPreshape, HandPreshapeError, PreshapeOptions};
 pub use urdf::{hand_from_urdf, HandConfig};
 

@@ -168,6 +168,15 @@ fn chain_of(path: &[&urdf_rs::Joint], file: &str, tip: &str) -> Result<Chain, Ha
     let mut actuated = Vec::new();
     let mut mimics = Vec::new();
     for j in path {
+        let numbers = j
+            .origin
+            .xyz
+            .iter()
+            .chain(j.origin.rpy.iter())
+            .chain(j.axis.xyz.iter());
+        if numbers.clone().any(|v| !v.is_finite()) {
+            return Err(joint_error(j, "has a non-finite origin or axis".into()));
+        }
         let origin = pending * pose(&j.origin);
         let motion = match j.joint_type {
             T::Fixed => {
@@ -195,8 +204,21 @@ fn chain_of(path: &[&urdf_rs::Joint], file: &str, tip: &str) -> Result<Chain, Ha
         if lower.is_nan() || upper.is_nan() || lower > upper {
             return Err(joint_error(j, format!("limits {lower} > {upper}")));
         }
+        if j.joint_type != T::Continuous && !(lower.is_finite() && upper.is_finite()) {
+            return Err(joint_error(
+                j,
+                format!("has limits {lower}, {upper}: only a continuous joint may be unbounded"),
+            ));
+        }
         let drive = match &j.mimic {
             Some(m) => {
+                let (mul, off) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+                if !(mul.is_finite() && off.is_finite()) {
+                    return Err(joint_error(
+                        j,
+                        "has a non-finite mimic multiplier or offset".into(),
+                    ));
+                }
                 mimics.push((joints.len(), m.joint.clone()));
                 Drive::Mimic {
                     of: usize::MAX,
