@@ -45,6 +45,9 @@ pub struct PreshapeOptions {
     /// Step of the grasp plane's shift toward the palm when the centre plane is out of reach
     /// (m; see the module documentation).
     pub plane_step: f64,
+    /// The farthest shift, as a fraction of the ellipsoid's extent toward the palm (0.75: the
+    /// section's radius is still two thirds of the equator's).
+    pub max_plane_shift: f64,
 }
 
 impl Default for PreshapeOptions {
@@ -56,6 +59,7 @@ impl Default for PreshapeOptions {
             standoff_range: 0.15,
             table_clearance: 0.005,
             plane_step: 0.005,
+            max_plane_shift: 0.75,
         }
     }
 }
@@ -93,6 +97,8 @@ pub enum HandPreshapeError {
         "no palm pose lets every finger reach its initial target (best: finger {finger} {residual_mm:.1} mm short)"
     )]
     Unreachable { finger: usize, residual_mm: f64 },
+    #[error("every palm pose that reaches the initial targets has colliding fingers")]
+    Collisions,
     #[error("every grasp plane within the object's extent puts a fingertip below the table")]
     BelowTable,
 }
@@ -236,21 +242,24 @@ pub fn preshape_hand(
     };
     let mut closest = (fingers[0], f64::INFINITY);
     let mut any_above = false;
-    let planes = (reach_back / opts.plane_step.max(1e-4)).floor() as usize;
-    for k in 0..planes.max(1) {
+    let mut collided = false;
+    let planes = (opts.max_plane_shift * reach_back / opts.plane_step.max(1e-4)).floor() as usize;
+    for k in 0..=planes {
         let h = k as f64 * opts.plane_step;
         let from = ellipsoid.centre - approach * h;
         if !ring(&approach, &from) {
             continue;
         }
         any_above = true;
-        if let Some(mut best) = search.plane(h, &mut closest, above_table) {
+        if let Some(mut best) = search.plane(h, &mut closest, &mut collided, above_table) {
             best.from_above = from_above;
             park_idle_fingers(hand, ellipsoid, &mut best);
             return Ok(best);
         }
     }
-    Err(if any_above {
+    Err(if collided {
+        HandPreshapeError::Collisions
+    } else if any_above {
         HandPreshapeError::Unreachable {
             finger: closest.0,
             residual_mm: closest.1 * 1e3,
@@ -263,11 +272,13 @@ pub fn preshape_hand(
 impl Search<'_> {
     /// The best pose for the grasp plane `h` (m) toward the palm from the centre: over the
     /// rolls and standoffs, every finger reached, no collisions, the largest least
-    /// manipulability. `closest` keeps the nearest miss (finger, residual in m).
+    /// manipulability. `closest` keeps the nearest miss (finger, residual in m); `collided`
+    /// says whether a pose reached every target but had colliding fingers.
     fn plane(
         &self,
         h: f64,
         closest: &mut (usize, f64),
+        collided: &mut bool,
         above_table: impl Fn(&Vec3) -> bool,
     ) -> Option<HandPreshape> {
         let (hand, fingers, n) = (self.hand, self.fingers, self.fingers.len());
@@ -323,6 +334,7 @@ impl Search<'_> {
                 let active: Vec<(usize, &DVector<f64>)> =
                     fingers.iter().map(|&f| (f, &joints[f])).collect();
                 if fingers_collide(hand, &active).is_some() {
+                    *collided = true;
                     continue;
                 }
                 if best

@@ -261,14 +261,46 @@ fn barrier_forces_grow_toward_each_limit_and_point_away_from_it() {
         |_, q| h.palm_gap(0, &q[0]),
         "palm",
     );
-    // the table: the palm lowered until f0's tip nears z = 0
-    for depth in [0.02, 0.01, 0.005] {
+    // the table: the palm lowered until f0's tip comes within 2 cm of z = 0 and closer; the
+    // force grows and points up, away from the table
+    let mut last = 0.0;
+    for depth in [0.028, 0.025, 0.022, 0.019] {
         let (_, q) = free_space(&h);
         let tip = h.fingertip_in_world(&palm, 0, &q[0]);
         let low = Isometry3::translation(0.0, 0.0, -(tip.z - depth)) * palm;
-        let f = forces(&h, &low, &q)[0];
-        assert!(f.z > 0.0, "table at {depth}: {f}");
+        let f = forces_with(&h, &low, &q[..1], &only("table"))[0];
+        assert!(
+            f.z > last && f.x == 0.0 && f.y == 0.0,
+            "table at {depth}: {f}"
+        );
+        last = f.z;
     }
+}
+
+#[test]
+fn a_hand_too_small_for_the_object_is_a_clear_error() {
+    let h = Hand::builtin();
+    let huge = Ellipsoid {
+        centre: Vec3::new(0.0, 0.0, 0.5),
+        axes: Matrix3::identity(),
+        semi_axes: Vec3::new(0.5, 0.45, 0.4),
+    };
+    let e = preshape_hand(
+        &h,
+        &huge,
+        &[0, 1, 2],
+        Some([0.0, 0.0, 1.0, 0.0]),
+        &Default::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, HandPreshapeError::Unreachable { .. }), "{e}");
+    assert!(
+        e.to_string()
+            .contains("no palm pose lets every finger reach"),
+        "{e}"
+    );
+    let e = preshape_hand(&h, &huge, &[0, 0, 1], None, &Default::default()).unwrap_err();
+    assert!(matches!(e, HandPreshapeError::BadFingers(_)), "{e}");
 }
 
 #[test]
