@@ -22,6 +22,7 @@
 //! - [`membrane`]: the elastic membrane that shrinks onto the visual hull (§IV).
 //! - [`reconstruction`]: preshape, hull and membrane together: the object's surface.
 //! - [`hand`]: the hand from URDF: kinematics, hand preshaping, barrier forces (§III-C, §V-B).
+//! - [`planner`]: the local grasp planner on the evolving surface (§V).
 //! - [`fidelity`]: a reconstruction measured against the carved exact hull and the true object.
 
 pub mod acquisition;
@@ -31,6 +32,7 @@ pub mod fidelity;
 pub mod hand;
 pub mod membrane;
 pub mod mesh;
+pub mod planner;
 pub mod preshape;
 pub mod reconstruction;
 pub mod render;

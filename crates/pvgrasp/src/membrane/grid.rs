@@ -93,6 +93,34 @@ impl Grid {
         &self.neighbours[k]
     }
 
+    /// The points around point `k`: its springs' neighbours and the four diagonal ones
+    /// ((i ± 1, j ± 1)), the possible moves of a grasp point (Fig. 7); a pole's are the points
+    /// of its parallel.
+    pub fn ring(&self, k: usize) -> Vec<usize> {
+        match self.grid_point(k) {
+            GridPoint::North | GridPoint::South => {
+                self.neighbours[k].iter().map(|&n| n as usize).collect()
+            }
+            GridPoint::Grid { i, j } => {
+                let nm = self.meridians;
+                let mut out: Vec<usize> = self.neighbours[k].iter().map(|&n| n as usize).collect();
+                for dj in [-1i64, 1] {
+                    let jj = j as i64 + dj;
+                    if jj < 0 || jj >= self.parallels as i64 {
+                        continue; // the pole, already a spring neighbour
+                    }
+                    for ii in [i + nm - 1, i + 1] {
+                        out.extend(self.index(GridPoint::Grid {
+                            i: ii,
+                            j: jj as usize,
+                        }));
+                    }
+                }
+                out
+            }
+        }
+    }
+
     /// The triangles of the closed surface (poles as fans), wound outward.
     pub fn triangles(&self) -> &[[u32; 3]] {
         &self.triangles
@@ -128,5 +156,17 @@ mod tests {
         }
         assert_eq!(g.index(GridPoint::Grid { i: 39, j: 0 }), Some(1));
         assert_eq!(g.index(GridPoint::Grid { i: 0, j: 39 }), None);
+        // eight around an inner point, five next to a pole (the pole counts once), 39 at a pole
+        assert_eq!(
+            g.ring(g.index(GridPoint::Grid { i: 5, j: 10 }).unwrap())
+                .len(),
+            8
+        );
+        assert_eq!(
+            g.ring(g.index(GridPoint::Grid { i: 0, j: 0 }).unwrap())
+                .len(),
+            6
+        );
+        assert_eq!(g.ring(0).len(), 39);
     }
 }

@@ -132,6 +132,14 @@ pub struct Snapshot {
     pub normals: Vec<Vec3>,
 }
 
+impl Snapshot {
+    /// The enclosed volume (m³) and volume centroid c_m (m) of the surface.
+    pub fn volume_centroid(&self) -> (f64, Vec3) {
+        let mesh = Mesh::single(self.positions.clone(), self.grid.triangles().to_vec());
+        crate::mesh::measure::closed_surface_volume_centroid(&mesh, 0..mesh.triangles.len())
+    }
+}
+
 /// The membrane.
 #[derive(Clone, Debug)]
 pub struct Membrane {

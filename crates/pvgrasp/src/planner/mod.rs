@@ -1,0 +1,347 @@
+//! The local grasp planner of §V: each contact is a grid point of the membrane, moved over the
+//! evolving surface by the virtual forces of §V-B toward a locally optimal grasp (§V-A).
+//!
+//! Work in progress (issue 5): the forces are complete and tested; the stepping loop below
+//! runs, but its geometric tests (`cargo test -- --ignored planner`) do not pass yet — the first
+//! repeated grasp ends the planning early, and a grid of 39 meridians cannot hold four contacts
+//! 90° apart on a parallel, so the final grasp needs a sub-grid refinement. Not yet used by
+//! `plan`.
+//!
+//! At each step, on the newest membrane snapshot: the contacts' positions p_i and normals v_i
+//! are read at their grid points; the palm follows the grasp plane along the preshape's
+//! approach axis at the preshape's standoff; each finger reaches its fingertip target
+//! p_i + v_i (δ_f + fingertip radius) by IK (warm-started), which gives the barrier forces f_b;
+//! then f_i = f_Πi + f_ei + f_ai + f_cm + f_bi ([`contact_forces`]), f'_i its tangential part,
+//! and a contact whose ‖f'_i‖ > ε_f moves to the point of its ring (the eight around it, Fig. 7)
+//! whose direction from it is closest to f'_i — unless another contact holds that point or the
+//! move would change the fingers' order around the plane (then the next best point, or none).
+//!
+//! Ending, on the surface at rest (the membrane at equilibrium): `Converged` when every
+//! ‖f'_i‖ ≤ ε_f; `Cycling` when a grasp repeats (a grid cannot satisfy ε_f = 0.002 N exactly:
+//! the contacts end up stepping round a few neighbouring grasps) — the grasp of the cycle with
+//! the smallest largest ‖f'_i‖ is kept; `IterationCap` at `max_iterations`.
+
+mod forces;
+
+pub use forces::{angle_about, contact_forces, ContactForces, Gains, GraspPlane};
+
+use crate::hand::{barrier_forces, BarrierGains, Hand, HandPreshape, IkOptions};
+use crate::membrane::Snapshot;
+use crate::Vec3;
+use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion};
+use std::collections::HashMap;
+
+/// The planner's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannerParams {
+    pub gains: Gains,
+    pub barrier: BarrierGains,
+    /// δ_f, the fingertips' distance from the surface while planning (m; §VII-A: 0.02).
+    pub safety_distance: f64,
+    /// Step cap.
+    pub max_iterations: usize,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        Self {
+            gains: Gains::default(),
+            barrier: BarrierGains::default(),
+            safety_distance: 0.02,
+            max_iterations: 5000,
+        }
+    }
+}
+
+/// How the planning ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Termination {
+    Converged,
+    Cycling,
+    IterationCap,
+}
+
+impl Termination {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Termination::Converged => "converged",
+            Termination::Cycling => "cycling",
+            Termination::IterationCap => "iteration cap",
+        }
+    }
+}
+
+/// One intermediate grasp (a via point of the trajectories).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grasp {
+    /// The planner step and the membrane step it was computed on.
+    pub iteration: usize,
+    pub membrane_step: usize,
+    /// Grid indices, contact points (m) and outward unit normals, in finger order.
+    pub points: Vec<usize>,
+    pub contacts: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    /// Fingertip centres δ_f + fingertip radius off the surface (m).
+    pub fingertips: Vec<Vec3>,
+    /// Palm → world, and every finger's joint positions (the hand's fingers, idle ones too).
+    pub palm: Isometry3<f64>,
+    pub joints: Vec<DVector<f64>>,
+    /// The largest IK residual of a grasping finger (m).
+    pub ik_residual: f64,
+    /// The centre of mass c_m of the surface (m), the grasp plane, and the largest ‖f'_i‖ (N).
+    pub center_of_mass: Vec3,
+    pub plane: GraspPlane,
+    pub max_tangential: f64,
+    pub forces: Vec<ContactForces>,
+}
+
+/// The local planner (see the module documentation).
+pub struct Planner<'h> {
+    hand: &'h Hand,
+    params: PlannerParams,
+    table: Option<[f64; 4]>,
+    fingers: Vec<usize>,
+    points: Vec<usize>,
+    approach: Vec3,
+    rotation: UnitQuaternion<f64>,
+    /// Distance from the palm origin to the contacts' centroid along the approach (m).
+    standoff: f64,
+    joints: Vec<DVector<f64>>,
+    iterations: usize,
+    history: Vec<Grasp>,
+    /// Grasps met on the surface at rest, and when.
+    seen: HashMap<Vec<usize>, usize>,
+    ended: Option<Termination>,
+}
+
+impl<'h> Planner<'h> {
+    /// A planner starting from `preshape` on the surface `first` (the membrane's first state):
+    /// each contact at the grid point nearest the preshape's grasp point, all distinct.
+    pub fn new(
+        hand: &'h Hand,
+        preshape: &HandPreshape,
+        first: &Snapshot,
+        table: Option<[f64; 4]>,
+        params: PlannerParams,
+    ) -> Self {
+        let mut points: Vec<usize> = Vec::new();
+        for c in &preshape.contacts {
+            let nearest = (0..first.positions.len())
+                .filter(|k| !points.contains(k))
+                .min_by(|&a, &b| {
+                    (first.positions[a] - c)
+                        .norm_squared()
+                        .total_cmp(&(first.positions[b] - c).norm_squared())
+                })
+                .expect("a membrane has more points than the hand fingers");
+            points.push(nearest);
+        }
+        let centroid = preshape.contacts.iter().sum::<Vec3>() / preshape.contacts.len() as f64;
+        let standoff = (centroid - preshape.palm.translation.vector).dot(&preshape.approach);
+        Self {
+            hand,
+            params,
+            table,
+            fingers: preshape.fingers.clone(),
+            points,
+            approach: preshape.approach,
+            rotation: preshape.palm.rotation,
+            standoff,
+            joints: preshape.joints.clone(),
+            iterations: 0,
+            history: Vec::new(),
+            seen: HashMap::new(),
+            ended: None,
+        }
+    }
+
+    /// How the planning ended, once it has.
+    pub fn termination(&self) -> Option<Termination> {
+        self.ended
+    }
+
+    /// The planner steps taken.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// The intermediate grasps, one per step, in order.
+    pub fn history(&self) -> &[Grasp] {
+        &self.history
+    }
+
+    /// The grasp at the contacts' current grid points on `snap`, with forces and hand.
+    pub fn evaluate(&mut self, snap: &Snapshot) -> Grasp {
+        let hand = self.hand;
+        let (_, c_m) = snap.volume_centroid();
+        let contacts: Vec<Vec3> = self.points.iter().map(|&k| snap.positions[k]).collect();
+        let normals: Vec<Vec3> = self.points.iter().map(|&k| snap.normals[k]).collect();
+        let offset = self.params.safety_distance + hand.fingertip_radius;
+        let fingertips: Vec<Vec3> = contacts
+            .iter()
+            .zip(&normals)
+            .map(|(p, v)| p + v * offset)
+            .collect();
+        // the palm follows the grasp plane along the approach axis
+        let centroid = contacts.iter().sum::<Vec3>() / contacts.len() as f64;
+        let palm = Isometry3::from_parts(
+            Translation3::from(centroid - self.approach * self.standoff),
+            self.rotation,
+        );
+        let to_palm = palm.inverse();
+        let ik = IkOptions {
+            tolerance: 1e-5,
+            restarts: 2,
+            ..IkOptions::default()
+        };
+        let mut ik_residual: f64 = 0.0;
+        for (i, &f) in self.fingers.iter().enumerate() {
+            let target = (to_palm * nalgebra::Point3::from(fingertips[i])).coords;
+            let sol = hand.fingers[f].chain.inverse(&target, &self.joints[f], &ik);
+            ik_residual = ik_residual.max(sol.residual);
+            self.joints[f] = sol.q;
+        }
+        let configs: Vec<(usize, &DVector<f64>)> =
+            self.fingers.iter().map(|&f| (f, &self.joints[f])).collect();
+        let barrier = barrier_forces(hand, &palm, &configs, self.table, &self.params.barrier);
+        // the preshape orders the contacts counter-clockwise about the approach direction
+        let (plane, forces) = contact_forces(
+            &contacts,
+            &normals,
+            &c_m,
+            &barrier,
+            &self.approach,
+            &self.params.gains,
+        );
+        let max_tangential = forces
+            .iter()
+            .map(|c| c.tangential.norm())
+            .fold(0.0, f64::max);
+        Grasp {
+            iteration: self.iterations,
+            membrane_step: snap.step,
+            points: self.points.clone(),
+            contacts,
+            normals,
+            fingertips,
+            palm,
+            joints: self.joints.clone(),
+            ik_residual,
+            center_of_mass: c_m,
+            plane,
+            max_tangential,
+            forces,
+        }
+    }
+
+    /// One step on `snap`; `at_rest` says that the surface will not change any more (the
+    /// membrane is at equilibrium). Returns how the planning ended, if it has.
+    pub fn step(&mut self, snap: &Snapshot, at_rest: bool) -> Option<Termination> {
+        if self.ended.is_some() {
+            return self.ended;
+        }
+        let grasp = self.evaluate(snap);
+        let eps = self.params.gains.epsilon_f;
+        self.iterations += 1;
+        let done = if at_rest && grasp.max_tangential <= eps {
+            Some(Termination::Converged)
+        } else if at_rest && self.seen.contains_key(&self.points) {
+            Some(Termination::Cycling)
+        } else if self.iterations >= self.params.max_iterations {
+            Some(Termination::IterationCap)
+        } else {
+            None
+        };
+        if at_rest {
+            self.seen.insert(self.points.clone(), self.history.len());
+        }
+        let moves = self.moves(snap, &grasp);
+        self.history.push(grasp);
+        if let Some(t) = done {
+            if t == Termination::Cycling {
+                self.settle_on_best_of_cycle();
+            }
+            self.ended = Some(t);
+            return self.ended;
+        }
+        self.points = moves;
+        None
+    }
+
+    /// Where every contact goes from `grasp` (see the module documentation).
+    fn moves(&self, snap: &Snapshot, grasp: &Grasp) -> Vec<usize> {
+        let eps = self.params.gains.epsilon_f;
+        let mut points = self.points.clone();
+        for i in 0..points.len() {
+            let f = grasp.forces[i].tangential;
+            if f.norm() <= eps {
+                continue;
+            }
+            let here = snap.positions[points[i]];
+            let mut options: Vec<(f64, usize)> = snap
+                .grid
+                .ring(points[i])
+                .into_iter()
+                .filter_map(|k| {
+                    let d = (snap.positions[k] - here).try_normalize(1e-12)?;
+                    let c = d.dot(&f) / f.norm();
+                    (c > 0.0).then_some((c, k))
+                })
+                .collect();
+            options.sort_by(|a, b| b.0.total_cmp(&a.0));
+            for (_, k) in options {
+                if points.contains(&k) {
+                    continue;
+                }
+                let mut trial = points.clone();
+                trial[i] = k;
+                if keeps_order(&trial, snap, &grasp.plane) {
+                    points = trial;
+                    break;
+                }
+            }
+        }
+        points
+    }
+
+    /// After a cycle: back to the grasp of the cycle with the smallest largest ‖f'_i‖.
+    fn settle_on_best_of_cycle(&mut self) {
+        let start = self.seen.get(&self.points).copied().unwrap_or(0);
+        let best = self.history[start..]
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.max_tangential.total_cmp(&b.1.max_tangential))
+            .map(|(k, _)| start + k);
+        if let Some(k) = best {
+            let g = self.history[k].clone();
+            self.points = g.points.clone();
+            self.joints = g.joints.clone();
+            self.history.push(Grasp {
+                iteration: self.iterations,
+                ..g
+            });
+        }
+    }
+
+    /// The final grasp (the last of the history).
+    pub fn final_grasp(&self) -> Option<&Grasp> {
+        self.history.last()
+    }
+}
+
+/// Whether the contacts `points` go once round the plane normal in their order (so that no
+/// move has carried a finger past its neighbour).
+fn keeps_order(points: &[usize], snap: &Snapshot, plane: &GraspPlane) -> bool {
+    let p: Vec<Vec3> = points
+        .iter()
+        .map(|&k| plane.project(&snap.positions[k]))
+        .collect();
+    let c = p.iter().sum::<Vec3>() / p.len() as f64;
+    let turn: f64 = (0..p.len())
+        .map(|i| angle_about(&(p[i] - c), &(p[(i + 1) % p.len()] - c), &plane.normal))
+        .sum();
+    (turn - std::f64::consts::TAU).abs() < 1e-6
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,146 @@
+use super::*;
+use crate::hand::preshape_hand;
+use crate::membrane::{Membrane, MembraneParams};
+use crate::preshape::Ellipsoid;
+use nalgebra::Matrix3;
+use std::f64::consts::TAU;
+
+fn ellipsoid(centre: Vec3, semi: Vec3) -> Ellipsoid {
+    Ellipsoid {
+        centre,
+        // the major axis vertical, as the preshape orders them
+        axes: Matrix3::from_columns(&[Vec3::z(), Vec3::x(), Vec3::y()]),
+        semi_axes: semi,
+    }
+}
+
+/// The membrane's grid laid directly on `e`, then each point moved along its ray from the
+/// centre by `shape` (identity for the ellipsoid itself).
+fn surface(e: &Ellipsoid, shape: impl Fn(&Vec3) -> Vec3) -> Snapshot {
+    let m = Membrane::on_ellipsoid(e, MembraneParams::default());
+    let mut s = m.snapshot();
+    s.positions = s.positions.iter().map(&shape).collect();
+    s.normals = s.grid.normals(&s.positions);
+    s
+}
+
+/// Plans to the end on the surface at rest; returns the final grasp and how it ended.
+fn plan(snap: &Snapshot, e: &Ellipsoid, fingers: &[usize], gains: Gains) -> (Grasp, Termination) {
+    let hand = Hand::builtin();
+    let pre = preshape_hand(&hand, e, fingers, None, &Default::default()).unwrap();
+    let params = PlannerParams {
+        gains,
+        ..PlannerParams::default()
+    };
+    let mut p = Planner::new(&hand, &pre, snap, None, params);
+    let end = loop {
+        if let Some(t) = p.step(snap, true) {
+            break t;
+        }
+    };
+    (p.final_grasp().unwrap().clone(), end)
+}
+
+/// Coplanar within 1 mm, every θ_i within 3° of 2π/n; returns the plane's distance from c_m.
+fn check_grasp(name: &str, g: &Grasp, end: Termination) -> f64 {
+    let n = g.contacts.len();
+    assert_ne!(end, Termination::IterationCap, "{name}");
+    let residual = g.plane.residual(&g.contacts);
+    assert!(residual <= 1e-3, "{name}: plane residual {residual} m");
+    for (i, f) in g.forces.iter().enumerate() {
+        let off = (f.angle - TAU / n as f64).abs().to_degrees();
+        assert!(off <= 3.0, "{name}: θ_{i} is {off}° off 360°/{n}");
+    }
+    let mut sorted = g.points.clone();
+    sorted.sort();
+    sorted.dedup();
+    assert_eq!(sorted.len(), n, "{name}: contacts share a grid point");
+    (g.center_of_mass - g.plane.centroid)
+        .dot(&g.plane.normal)
+        .abs()
+}
+
+#[test]
+#[ignore = "issue 5, open: on the ellipsoid the grid-bound planner loses the fingers' order"]
+fn on_a_sphere_and_an_ellipsoid_the_grasp_is_planar_equilateral_and_through_c_m() {
+    let sphere = ellipsoid(Vec3::new(0.0, 0.0, 0.05), Vec3::repeat(0.04));
+    let long = ellipsoid(Vec3::new(0.0, 0.0, 0.06), Vec3::new(0.06, 0.035, 0.03));
+    for (name, e) in [("sphere", sphere), ("ellipsoid", long)] {
+        let snap = surface(&e, |p| *p);
+        for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
+            let label = format!("{name}, {} fingers", fingers.len());
+            let (g, end) = plan(&snap, &e, &fingers, Gains::default());
+            let off = check_grasp(&label, &g, end);
+            assert!(off <= 2e-3, "{label}: the grasp plane is {off} m from c_m");
+            eprintln!(
+                "{label}: {} after {} steps, plane {:.2} mm from c_m",
+                end.name(),
+                g.iteration,
+                off * 1e3
+            );
+        }
+    }
+}
+
+/// An upright cylinder of radius `r` from z = 0 to `h`: the point where the ray from the
+/// centre through `p` meets it.
+fn onto_cylinder(centre: Vec3, r: f64, h: f64) -> impl Fn(&Vec3) -> Vec3 {
+    move |p| {
+        let d = (p - centre).normalize();
+        let radial = (d.x * d.x + d.y * d.y).sqrt();
+        let t_side = if radial > 1e-12 {
+            r / radial
+        } else {
+            f64::INFINITY
+        };
+        let t_cap = if d.z > 1e-12 {
+            (h - centre.z) / d.z
+        } else if d.z < -1e-12 {
+            -centre.z / d.z
+        } else {
+            f64::INFINITY
+        };
+        centre + d * t_side.min(t_cap)
+    }
+}
+
+#[test]
+#[ignore = "issue 5, open: the first repeated grasp ends the planning 4.6° short of equilateral"]
+fn on_an_upright_cylinder_k_cm_decides_the_height_of_the_grasp() {
+    let (r, h) = (0.03, 0.12);
+    let centre = Vec3::new(0.0, 0.0, h / 2.0);
+    let e = ellipsoid(centre, Vec3::new(0.075, 0.04, 0.04));
+    let snap = surface(&e, onto_cylinder(centre, r, h));
+    for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
+        let n = fingers.len();
+        let (g, end) = plan(&snap, &e, &fingers, Gains::default());
+        let off = check_grasp("cylinder, k_cm = 1", &g, end);
+        assert!(off <= 2e-3, "k_cm = 1: the grasp plane is {off} m from c_m");
+        let free = Gains {
+            k_cm: 0.0,
+            ..Gains::default()
+        };
+        let (g, end) = plan(&snap, &e, &fingers, free);
+        check_grasp("cylinder, k_cm = 0", &g, end);
+        // the largest equilateral polygon on a cross-section of the cylinder
+        let best = 0.5 * n as f64 * r * r * (TAU / n as f64).sin();
+        let area = polygon_area(&g.contacts, &g.plane.normal);
+        assert!(
+            (area / best - 1.0).abs() <= 0.05,
+            "k_cm = 0, {n} fingers: area {area} m² against {best} m²"
+        );
+    }
+}
+
+fn polygon_area(points: &[Vec3], normal: &Vec3) -> f64 {
+    let c = points.iter().sum::<Vec3>() / points.len() as f64;
+    (0..points.len())
+        .map(|i| {
+            (points[i] - c)
+                .cross(&(points[(i + 1) % points.len()] - c))
+                .dot(normal)
+        })
+        .sum::<f64>()
+        .abs()
+        / 2.0
+}
