@@ -1,11 +1,12 @@
 //! The local grasp planner of §V: each contact is a grid point of the membrane, moved over the
 //! evolving surface by the virtual forces of §V-B toward a locally optimal grasp (§V-A).
 //!
-//! Work in progress (issue 5): the forces are complete and tested; the stepping loop below
-//! runs, but its geometric tests (`cargo test -- --ignored planner`) do not pass yet — the first
-//! repeated grasp ends the planning early, and a grid of 39 meridians cannot hold four contacts
-//! 90° apart on a parallel, so the final grasp needs a sub-grid refinement. Not yet used by
-//! `plan`.
+//! Work in progress (issue 5): the forces are complete and tested; the grid search and the
+//! sub-grid refinement reach exact equilateral, coplanar grasps through c_m on a sphere, an
+//! ellipsoid of revolution and a cylinder when they start near the plane of the preshape, but
+//! from a tilted start (`cargo test -- --ignored planner`) the area force — k_a = 1 N, a unit
+//! vector, against k_Π (p^Π − p) with k_Π = 1 N/m and centimetre distances — swamps the plane
+//! and centre-of-mass forces and the fingers end up crossed. Not yet used by `plan`.
 //!
 //! At each step, on the newest membrane snapshot: the contacts' positions p_i and normals v_i
 //! are read at their grid points; the palm follows the grasp plane along the preshape's
@@ -22,6 +23,7 @@
 //! the smallest largest ‖f'_i‖ is kept; `IterationCap` at `max_iterations`.
 
 mod forces;
+mod refine;
 
 pub use forces::{angle_about, contact_forces, ContactForces, Gains, GraspPlane};
 
@@ -40,6 +42,13 @@ pub struct PlannerParams {
     pub safety_distance: f64,
     /// Step cap.
     pub max_iterations: usize,
+    /// Beyond the paper: after the grid search, slide the contacts off the grid points to the
+    /// forces' balance (see `refine`); false keeps the paper's grid-bound result.
+    pub refine: bool,
+    /// η (m/N), the largest step (m) and the step cap of the refinement.
+    pub refine_rate: f64,
+    pub refine_max_step: f64,
+    pub refine_steps: usize,
 }
 
 impl Default for PlannerParams {
@@ -49,6 +58,10 @@ impl Default for PlannerParams {
             barrier: BarrierGains::default(),
             safety_distance: 0.02,
             max_iterations: 5000,
+            refine: true,
+            refine_rate: 0.002,
+            refine_max_step: 5e-4,
+            refine_steps: 3000,
         }
     }
 }
@@ -112,6 +125,10 @@ pub struct Planner<'h> {
     /// Grasps met on the surface at rest, and when.
     seen: HashMap<Vec<usize>, usize>,
     ended: Option<Termination>,
+    /// c_m and the membrane step it was computed for.
+    c_m: Option<(usize, Vec3)>,
+    /// Steps of the refinement, once it has run.
+    refined_steps: usize,
 }
 
 impl<'h> Planner<'h> {
@@ -152,6 +169,8 @@ impl<'h> Planner<'h> {
             history: Vec::new(),
             seen: HashMap::new(),
             ended: None,
+            c_m: None,
+            refined_steps: 0,
         }
     }
 
@@ -160,9 +179,14 @@ impl<'h> Planner<'h> {
         self.ended
     }
 
-    /// The planner steps taken.
+    /// The planner steps taken on the grid.
     pub fn iterations(&self) -> usize {
         self.iterations
+    }
+
+    /// The refinement's steps (0 if it did not run).
+    pub fn refined_steps(&self) -> usize {
+        self.refined_steps
     }
 
     /// The intermediate grasps, one per step, in order.
@@ -172,10 +196,27 @@ impl<'h> Planner<'h> {
 
     /// The grasp at the contacts' current grid points on `snap`, with forces and hand.
     pub fn evaluate(&mut self, snap: &Snapshot) -> Grasp {
-        let hand = self.hand;
-        let (_, c_m) = snap.volume_centroid();
         let contacts: Vec<Vec3> = self.points.iter().map(|&k| snap.positions[k]).collect();
         let normals: Vec<Vec3> = self.points.iter().map(|&k| snap.normals[k]).collect();
+        self.evaluate_at(snap, contacts, normals)
+    }
+
+    /// c_m of `snap`, computed once per membrane step.
+    fn center_of_mass(&mut self, snap: &Snapshot) -> Vec3 {
+        match self.c_m {
+            Some((step, c)) if step == snap.step => c,
+            _ => {
+                let c = snap.volume_centroid().1;
+                self.c_m = Some((snap.step, c));
+                c
+            }
+        }
+    }
+
+    /// The grasp with contacts at `contacts` (m) with normals `normals` on `snap`.
+    fn evaluate_at(&mut self, snap: &Snapshot, contacts: Vec<Vec3>, normals: Vec<Vec3>) -> Grasp {
+        let hand = self.hand;
+        let c_m = self.center_of_mass(snap);
         let offset = self.params.safety_distance + hand.fingertip_radius;
         let fingertips: Vec<Vec3> = contacts
             .iter()
@@ -262,6 +303,9 @@ impl<'h> Planner<'h> {
                 self.settle_on_best_of_cycle();
             }
             self.ended = Some(t);
+            if at_rest && t != Termination::Converged && self.params.refine {
+                self.refine(snap);
+            }
             return self.ended;
         }
         self.points = moves;

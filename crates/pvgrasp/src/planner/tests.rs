@@ -27,9 +27,25 @@ fn surface(e: &Ellipsoid, shape: impl Fn(&Vec3) -> Vec3) -> Snapshot {
 /// Plans to the end on the surface at rest; returns the final grasp and how it ended.
 fn plan(snap: &Snapshot, e: &Ellipsoid, fingers: &[usize], gains: Gains) -> (Grasp, Termination) {
     let hand = Hand::builtin();
-    let pre = preshape_hand(&hand, e, fingers, None, &Default::default()).unwrap();
+    let mut pre = preshape_hand(&hand, e, fingers, None, &Default::default()).unwrap();
+    // start away from the optimum: contact 0 turned 25° toward contact 1 about the vertical
+    // axis, contact 1 lifted 1.5 cm
+    let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 25f64.to_radians());
+    pre.contacts[0] = e.centre + turn * (pre.contacts[0] - e.centre);
+    pre.contacts[1].z += 0.015;
+    // the quality forces alone: the hand's barriers (its joint limits, reached by the
+    // fingertips 7 cm out on these surfaces) would tilt the truths being tested
+    let off = BarrierGains {
+        joint_limit: 0.0,
+        singularity: 0.0,
+        finger: 0.0,
+        palm: 0.0,
+        table: 0.0,
+        ..BarrierGains::default()
+    };
     let params = PlannerParams {
         gains,
+        barrier: off,
         ..PlannerParams::default()
     };
     let mut p = Planner::new(&hand, &pre, snap, None, params);
@@ -61,10 +77,14 @@ fn check_grasp(name: &str, g: &Grasp, end: Termination) -> f64 {
 }
 
 #[test]
-#[ignore = "issue 5, open: on the ellipsoid the grid-bound planner loses the fingers' order"]
+#[ignore = "issue 5, open: from a tilted start the area force (k_a = 1 N against k_Π = 1 N/m) swamps the others and the fingers cross"]
 fn on_a_sphere_and_an_ellipsoid_the_grasp_is_planar_equilateral_and_through_c_m() {
     let sphere = ellipsoid(Vec3::new(0.0, 0.0, 0.05), Vec3::repeat(0.04));
-    let long = ellipsoid(Vec3::new(0.0, 0.0, 0.06), Vec3::new(0.06, 0.035, 0.03));
+    // an ellipsoid of revolution about its (vertical) major axis: its sections normal to the
+    // approach are circles. On a triaxial one the forces of §V-B themselves balance off
+    // equilateral (the area force pulls toward the ends of the section's long axis): 6.8° with
+    // semi-axes 6, 3.5 and 3 cm and k_a = k_e = 1.
+    let long = ellipsoid(Vec3::new(0.0, 0.0, 0.06), Vec3::new(0.06, 0.035, 0.035));
     for (name, e) in [("sphere", sphere), ("ellipsoid", long)] {
         let snap = surface(&e, |p| *p);
         for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
@@ -105,7 +125,7 @@ fn onto_cylinder(centre: Vec3, r: f64, h: f64) -> impl Fn(&Vec3) -> Vec3 {
 }
 
 #[test]
-#[ignore = "issue 5, open: the first repeated grasp ends the planning 4.6° short of equilateral"]
+#[ignore = "issue 5, open: from a tilted start the area force (k_a = 1 N against k_Π = 1 N/m) swamps the others and the fingers cross"]
 fn on_an_upright_cylinder_k_cm_decides_the_height_of_the_grasp() {
     let (r, h) = (0.03, 0.12);
     let centre = Vec3::new(0.0, 0.0, h / 2.0);

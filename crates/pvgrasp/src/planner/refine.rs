@@ -1,0 +1,118 @@
+//! Beyond the paper (on by default, `PlannerParams::refine`): once the grid-bound search has
+//! ended on the surface at rest, the contacts leave the grid points and slide over the
+//! triangulated surface by projected-gradient steps along f'_i until every ‖f'_i‖ ≤ ε_f.
+//!
+//! Why: a grid moves contacts in steps of one grid spacing (9° of longitude for 39 meridians),
+//! coarser than the equilateral and coplanar tolerances a user expects (four contacts cannot be
+//! 90° apart on 39 meridians), so the grid search ends cycling between neighbouring grasps. The
+//! refinement starts from the best of them. Each step moves contact i by η f'_i (η =
+//! `refine_rate`, m/N), at most `refine_max_step`, then projects it on the surface (parry3d);
+//! its normal is interpolated from the vertex normals. η halves whenever the largest ‖f'_i‖
+//! grows.
+
+use super::{Grasp, Planner, Termination};
+use crate::membrane::Snapshot;
+use crate::Vec3;
+use parry3d_f64::math::Vector as PVec;
+use parry3d_f64::query::PointQueryWithLocation;
+use parry3d_f64::shape::TriMesh;
+
+/// Closest points and interpolated normals on a membrane snapshot.
+struct SurfaceQuery<'a> {
+    mesh: TriMesh,
+    snap: &'a Snapshot,
+}
+
+impl<'a> SurfaceQuery<'a> {
+    fn new(snap: &'a Snapshot) -> Option<Self> {
+        let vertices = snap
+            .positions
+            .iter()
+            .map(|p| PVec::new(p.x, p.y, p.z))
+            .collect();
+        let mesh = TriMesh::new(vertices, snap.grid.triangles().to_vec()).ok()?;
+        Some(Self { mesh, snap })
+    }
+
+    /// The surface point closest to `p` (m), its interpolated outward normal and the nearest
+    /// grid point of its triangle.
+    fn project(&self, p: &Vec3) -> (Vec3, Vec3, usize) {
+        let (proj, (tri, location)) = self
+            .mesh
+            .project_local_point_and_get_location(PVec::new(p.x, p.y, p.z), false);
+        let t = self.snap.grid.triangles()[tri as usize];
+        let w = location.barycentric_coordinates().unwrap_or([1.0 / 3.0; 3]);
+        let normal: Vec3 = (0..3)
+            .map(|k| self.snap.normals[t[k] as usize] * w[k])
+            .sum();
+        let nearest = (0..3)
+            .max_by(|&a, &b| w[a].total_cmp(&w[b]))
+            .map_or(t[0], |k| t[k]) as usize;
+        let q = proj.point;
+        (
+            Vec3::new(q.x, q.y, q.z),
+            normal
+                .try_normalize(1e-12)
+                .unwrap_or(self.snap.normals[nearest]),
+            nearest,
+        )
+    }
+}
+
+impl Planner<'_> {
+    /// Refines the final grid grasp on `snap` (the surface at rest); returns the steps taken.
+    /// The refined grasp is appended to the history when it is better than the grid's.
+    pub fn refine(&mut self, snap: &Snapshot) -> usize {
+        let Some(start) = self.history.last().cloned() else {
+            return 0;
+        };
+        let Some(surface) = SurfaceQuery::new(snap) else {
+            return 0;
+        };
+        // to a tenth of ε_f: the balance the grid could not reach, not just the paper's stop
+        let eps = 0.1 * self.params.gains.epsilon_f;
+        let mut rate = self.params.refine_rate;
+        let mut current: Grasp = start.clone();
+        let mut best = start.clone();
+        let mut steps = 0;
+        while steps < self.params.refine_steps && current.max_tangential > eps {
+            steps += 1;
+            let mut contacts = Vec::with_capacity(current.contacts.len());
+            let mut normals = Vec::with_capacity(current.contacts.len());
+            let mut points = Vec::with_capacity(current.contacts.len());
+            for (p, f) in current.contacts.iter().zip(&current.forces) {
+                let mut d = f.tangential * rate;
+                let len = d.norm();
+                if len > self.params.refine_max_step {
+                    d *= self.params.refine_max_step / len;
+                }
+                let (q, n, k) = surface.project(&(p + d));
+                contacts.push(q);
+                normals.push(n);
+                points.push(k);
+            }
+            let mut next = self.evaluate_at(snap, contacts, normals);
+            next.points = points;
+            if next.max_tangential > current.max_tangential {
+                rate *= 0.5;
+            }
+            if next.max_tangential < best.max_tangential {
+                best = next.clone();
+            }
+            current = next;
+        }
+        if best.max_tangential < start.max_tangential {
+            self.points = best.points.clone();
+            self.joints = best.joints.clone();
+            if best.max_tangential <= self.params.gains.epsilon_f {
+                self.ended = Some(Termination::Converged);
+            }
+            self.history.push(Grasp {
+                iteration: self.iterations,
+                ..best
+            });
+        }
+        self.refined_steps = steps;
+        steps
+    }
+}
