@@ -339,7 +339,8 @@ impl<'h> Planner<'h> {
                 }
                 let mut trial = points.clone();
                 trial[i] = k;
-                if keeps_order(&trial, snap, &grasp.plane) {
+                let at: Vec<Vec3> = trial.iter().map(|&t| snap.positions[t]).collect();
+                if keeps_order(&at, &grasp.center_of_mass, &self.approach) {
                     points = trial;
                     break;
                 }
@@ -373,14 +374,13 @@ impl<'h> Planner<'h> {
     }
 }
 
-/// Whether the contacts `points` go once round the plane normal in their order (so that no
-/// move has carried a finger past its neighbour).
-fn keeps_order(points: &[usize], snap: &Snapshot, plane: &GraspPlane) -> bool {
-    let p: Vec<Vec3> = points
-        .iter()
-        .map(|&k| plane.project(&snap.positions[k]))
-        .collect();
-    let c = p.iter().sum::<Vec3>() / p.len() as f64;
+/// Whether the contacts `points` go once round c_m, in their order, about the normal of their
+/// own least-squares plane (oriented by `up`), c_m projected on it: the centre the equilateral
+/// force measures its angles about, so that no move carries a finger past its neighbour.
+fn keeps_order(points: &[Vec3], c_m: &Vec3, up: &Vec3) -> bool {
+    let plane = GraspPlane::fit(points, up);
+    let p: Vec<Vec3> = points.iter().map(|q| plane.project(q)).collect();
+    let c = plane.project(c_m);
     let turn: f64 = (0..p.len())
         .map(|i| angle_about(&(p[i] - c), &(p[(i + 1) % p.len()] - c), &plane.normal))
         .sum();
