@@ -1,12 +1,15 @@
 //! The local grasp planner of §V: each contact is a grid point of the membrane, moved over the
 //! evolving surface by the virtual forces of §V-B toward a locally optimal grasp (§V-A).
 //!
-//! Work in progress (issue 5): the forces are complete and tested; the grid search and the
-//! sub-grid refinement reach exact equilateral, coplanar grasps through c_m on a sphere, an
-//! ellipsoid of revolution and a cylinder when they start near the plane of the preshape, but
-//! from a tilted start (`cargo test -- --ignored planner`) the area force — k_a = 1 N, a unit
-//! vector, against k_Π (p^Π − p) with k_Π = 1 N/m and centimetre distances — swamps the plane
-//! and centre-of-mass forces and the fingers end up crossed. Not yet used by `plan`.
+//! Work in progress (issue 5), not yet used by `plan`: the forces are complete and tested; the
+//! grid search and the sub-grid refinement reach exact equilateral, coplanar grasps through c_m
+//! on a sphere, an ellipsoid of revolution and a cylinder when they start in the preshape's
+//! plane, but not from a tilted start (`cargo test -- --ignored planner`): with SI units the
+//! area force (k_a = 1 N on a unit vector) outweighs the plane force (k_Π = 1 N/m on
+//! centimetres) sixty-fold, and on a tall cylinder it tilts the grasp plane onto the axial
+//! section, the largest one. The paper's "same weight for all the contributions" suggests
+//! measuring the distances of f_Π and f_cm in units of the object's size; with the hand's
+//! barriers (joint limits, the table) the tilt is also resisted. Both are the next steps.
 //!
 //! At each step, on the newest membrane snapshot: the contacts' positions p_i and normals v_i
 //! are read at their grid points; the palm follows the grasp plane along the preshape's

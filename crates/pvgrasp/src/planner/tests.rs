@@ -77,7 +77,7 @@ fn check_grasp(name: &str, g: &Grasp, end: Termination) -> f64 {
 }
 
 #[test]
-#[ignore = "issue 5, open: from a tilted start the area force (k_a = 1 N against k_Π = 1 N/m) swamps the others and the fingers cross"]
+#[ignore = "issue 5, open: from a tilted start the area force outweighs the plane force and the grasp ends off equilateral"]
 fn on_a_sphere_and_an_ellipsoid_the_grasp_is_planar_equilateral_and_through_c_m() {
     let sphere = ellipsoid(Vec3::new(0.0, 0.0, 0.05), Vec3::repeat(0.04));
     // an ellipsoid of revolution about its (vertical) major axis: its sections normal to the
@@ -125,7 +125,7 @@ fn onto_cylinder(centre: Vec3, r: f64, h: f64) -> impl Fn(&Vec3) -> Vec3 {
 }
 
 #[test]
-#[ignore = "issue 5, open: from a tilted start the area force (k_a = 1 N against k_Π = 1 N/m) swamps the others and the fingers cross"]
+#[ignore = "issue 5, open: the area force tilts the grasp plane onto the cylinder's axial section"]
 fn on_an_upright_cylinder_k_cm_decides_the_height_of_the_grasp() {
     let (r, h) = (0.03, 0.12);
     let centre = Vec3::new(0.0, 0.0, h / 2.0);
