@@ -101,6 +101,9 @@ pub fn angle_about(a: &Vec3, b: &Vec3, axis: &Vec3) -> f64 {
 /// The forces of §V-B on contacts `points` (m, in finger order counter-clockwise about `up`)
 /// with outward unit normals `normals`, centre of mass `c_m` and barrier forces `barrier` (N);
 /// `up` orients the plane normal, about which the contacts go counter-clockwise.
+///
+/// `length` (m) is the unit the distances of f_Π and f_cm are measured in: 1 takes the paper's
+/// formulas in metres; the planner passes the object's size (see [`super::LengthUnit`]).
 pub fn contact_forces(
     points: &[Vec3],
     normals: &[Vec3],
@@ -108,12 +111,13 @@ pub fn contact_forces(
     barrier: &[Vec3],
     up: &Vec3,
     gains: &Gains,
+    length: f64,
 ) -> (GraspPlane, Vec<ContactForces>) {
     let n = points.len();
     let plane = GraspPlane::fit(points, up);
     let on_plane: Vec<Vec3> = points.iter().map(|p| plane.project(p)).collect();
     let c_pi = plane.project(c_m);
-    let f_cm = (c_m - c_pi) * gains.k_cm;
+    let f_cm = (c_m - c_pi) * (gains.k_cm / length);
     let slot = std::f64::consts::TAU / n as f64;
     let forces = (0..n)
         .map(|i| {
@@ -122,7 +126,7 @@ pub fn contact_forces(
             let angle = angle_about(&ri, &rj, &plane.normal);
             let radial = ri.try_normalize(1e-12).unwrap_or_else(Vec3::zeros);
             let tangent = plane.normal.cross(&radial);
-            let plane_force = (on_plane[i] - points[i]) * gains.k_plane;
+            let plane_force = (on_plane[i] - points[i]) * (gains.k_plane / length);
             let equilateral = tangent * (gains.k_equilateral * (angle - slot));
             let area = radial * gains.k_area;
             let total = plane_force + equilateral + area + f_cm + barrier[i];
@@ -166,6 +170,7 @@ mod tests {
             &[Vec3::zeros(); 3],
             &up,
             &Gains::default(),
+            1.0,
         );
         assert!((plane.normal - up).norm() < 1e-9);
         for c in &f {
@@ -198,6 +203,7 @@ mod tests {
             &[Vec3::zeros(); 3],
             &up,
             &Gains::default(),
+            1.0,
         );
         // the plane force points back to the plane, the centre-of-mass force from the plane to c_m
         for (c, p) in f.iter().zip(&points) {

@@ -3,13 +3,14 @@
 //!
 //! Work in progress (issue 5), not yet used by `plan`: the forces are complete and tested; the
 //! grid search and the sub-grid refinement reach exact equilateral, coplanar grasps through c_m
-//! on a sphere, an ellipsoid of revolution and a cylinder when they start in the preshape's
-//! plane, but not from a tilted start (`cargo test -- --ignored planner`): with SI units the
-//! area force (k_a = 1 N on a unit vector) outweighs the plane force (k_Π = 1 N/m on
-//! centimetres) sixty-fold, and on a tall cylinder it tilts the grasp plane onto the axial
-//! section, the largest one. The paper's "same weight for all the contributions" suggests
-//! measuring the distances of f_Π and f_cm in units of the object's size; with the hand's
-//! barriers (joint limits, the table) the tilt is also resisted. Both are the next steps.
+//! on a sphere (three and four fingers, from a start turned 25° and lifted 3 mm), and on an
+//! ellipsoid of revolution and a cylinder when they start in the preshape's plane — but on the
+//! elongated ones the plane normal to the approach is an unstable balance: a 3 mm tilt grows
+//! until the area force (in-plane, radial, k_a = 1 N) has laid the grasp plane along the
+//! largest section, the axial one, even with f_Π and f_cm measured in units of the object's size
+//! (`LengthUnit::ObjectSize`, default) and with the hand's barriers on. The ignored tests
+//! (`cargo test -- --ignored planner`) record it; a restoring term for the plane's orientation
+//! (the palm follows the approach axis of the preshape) is the next step.
 //!
 //! At each step, on the newest membrane snapshot: the contacts' positions p_i and normals v_i
 //! are read at their grid points; the palm follows the grasp plane along the preshape's
@@ -36,6 +37,18 @@ use crate::Vec3;
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion};
 use std::collections::HashMap;
 
+/// The unit of the distances in f_Π and f_cm.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LengthUnit {
+    /// Metres, the formulas of §V-B as written: the area force (k_a = 1 N on a unit vector)
+    /// then outweighs the plane and centre-of-mass forces about sixty-fold on a hand-sized
+    /// object.
+    Metre,
+    /// The object's size ρ, the largest distance from c_m to the surface (default): every
+    /// contribution is of order k, the paper's "same weight for all the contributions" (§VII-A).
+    ObjectSize,
+}
+
 /// The planner's parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannerParams {
@@ -45,6 +58,8 @@ pub struct PlannerParams {
     pub safety_distance: f64,
     /// Step cap.
     pub max_iterations: usize,
+    /// The unit of the distances in f_Π and f_cm.
+    pub length_unit: LengthUnit,
     /// Beyond the paper: after the grid search, slide the contacts off the grid points to the
     /// forces' balance (see `refine`); false keeps the paper's grid-bound result.
     pub refine: bool,
@@ -61,6 +76,7 @@ impl Default for PlannerParams {
             barrier: BarrierGains::default(),
             safety_distance: 0.02,
             max_iterations: 5000,
+            length_unit: LengthUnit::ObjectSize,
             refine: true,
             refine_rate: 0.002,
             refine_max_step: 5e-4,
@@ -128,8 +144,8 @@ pub struct Planner<'h> {
     /// Grasps met on the surface at rest, and when.
     seen: HashMap<Vec<usize>, usize>,
     ended: Option<Termination>,
-    /// c_m and the membrane step it was computed for.
-    c_m: Option<(usize, Vec3)>,
+    /// c_m, ρ and the membrane step they were computed for.
+    c_m: Option<(usize, Vec3, f64)>,
     /// Steps of the refinement, once it has run.
     refined_steps: usize,
 }
@@ -204,14 +220,21 @@ impl<'h> Planner<'h> {
         self.evaluate_at(snap, contacts, normals)
     }
 
-    /// c_m of `snap`, computed once per membrane step.
-    fn center_of_mass(&mut self, snap: &Snapshot) -> Vec3 {
+    /// c_m of `snap` and the object's size ρ (the largest distance from c_m to a surface
+    /// point), computed once per membrane step.
+    fn center_of_mass(&mut self, snap: &Snapshot) -> (Vec3, f64) {
         match self.c_m {
-            Some((step, c)) if step == snap.step => c,
+            Some((step, c, rho)) if step == snap.step => (c, rho),
             _ => {
                 let c = snap.volume_centroid().1;
-                self.c_m = Some((snap.step, c));
-                c
+                let rho = snap
+                    .positions
+                    .iter()
+                    .map(|p| (p - c).norm())
+                    .fold(0.0, f64::max)
+                    .max(1e-6);
+                self.c_m = Some((snap.step, c, rho));
+                (c, rho)
             }
         }
     }
@@ -219,7 +242,11 @@ impl<'h> Planner<'h> {
     /// The grasp with contacts at `contacts` (m) with normals `normals` on `snap`.
     fn evaluate_at(&mut self, snap: &Snapshot, contacts: Vec<Vec3>, normals: Vec<Vec3>) -> Grasp {
         let hand = self.hand;
-        let c_m = self.center_of_mass(snap);
+        let (c_m, rho) = self.center_of_mass(snap);
+        let length = match self.params.length_unit {
+            LengthUnit::Metre => 1.0,
+            LengthUnit::ObjectSize => rho,
+        };
         let offset = self.params.safety_distance + hand.fingertip_radius;
         let fingertips: Vec<Vec3> = contacts
             .iter()
@@ -256,6 +283,7 @@ impl<'h> Planner<'h> {
             &barrier,
             &self.approach,
             &self.params.gains,
+            length,
         );
         let max_tangential = forces
             .iter()

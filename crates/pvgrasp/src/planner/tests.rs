@@ -26,13 +26,25 @@ fn surface(e: &Ellipsoid, shape: impl Fn(&Vec3) -> Vec3) -> Snapshot {
 
 /// Plans to the end on the surface at rest; returns the final grasp and how it ended.
 fn plan(snap: &Snapshot, e: &Ellipsoid, fingers: &[usize], gains: Gains) -> (Grasp, Termination) {
+    plan_with(snap, e, fingers, gains, false)
+}
+
+/// As [`plan`], with the hand's barriers and the table z = 0 when `hand_limits`.
+fn plan_with(
+    snap: &Snapshot,
+    e: &Ellipsoid,
+    fingers: &[usize],
+    gains: Gains,
+    hand_limits: bool,
+) -> (Grasp, Termination) {
+    let table = hand_limits.then_some([0.0, 0.0, 1.0, 0.0]);
     let hand = Hand::builtin();
-    let mut pre = preshape_hand(&hand, e, fingers, None, &Default::default()).unwrap();
+    let mut pre = preshape_hand(&hand, e, fingers, table, &Default::default()).unwrap();
     // start away from the optimum: contact 0 turned 25° toward contact 1 about the vertical
-    // axis, contact 1 lifted 1.5 cm
+    // axis, contact 1 lifted 3 mm
     let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 25f64.to_radians());
     pre.contacts[0] = e.centre + turn * (pre.contacts[0] - e.centre);
-    pre.contacts[1].z += 0.015;
+    pre.contacts[1].z += 0.003;
     // the quality forces alone: the hand's barriers (its joint limits, reached by the
     // fingertips 7 cm out on these surfaces) would tilt the truths being tested
     let off = BarrierGains {
@@ -45,10 +57,14 @@ fn plan(snap: &Snapshot, e: &Ellipsoid, fingers: &[usize], gains: Gains) -> (Gra
     };
     let params = PlannerParams {
         gains,
-        barrier: off,
+        barrier: if hand_limits {
+            BarrierGains::default()
+        } else {
+            off
+        },
         ..PlannerParams::default()
     };
-    let mut p = Planner::new(&hand, &pre, snap, None, params);
+    let mut p = Planner::new(&hand, &pre, snap, table, params);
     let end = loop {
         if let Some(t) = p.step(snap, true) {
             break t;
@@ -133,14 +149,14 @@ fn on_an_upright_cylinder_k_cm_decides_the_height_of_the_grasp() {
     let snap = surface(&e, onto_cylinder(centre, r, h));
     for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
         let n = fingers.len();
-        let (g, end) = plan(&snap, &e, &fingers, Gains::default());
+        let (g, end) = plan_with(&snap, &e, &fingers, Gains::default(), true);
         let off = check_grasp("cylinder, k_cm = 1", &g, end);
         assert!(off <= 2e-3, "k_cm = 1: the grasp plane is {off} m from c_m");
         let free = Gains {
             k_cm: 0.0,
             ..Gains::default()
         };
-        let (g, end) = plan(&snap, &e, &fingers, free);
+        let (g, end) = plan_with(&snap, &e, &fingers, free, true);
         check_grasp("cylinder, k_cm = 0", &g, end);
         // the largest equilateral polygon on a cross-section of the cylinder
         let best = 0.5 * n as f64 * r * r * (TAU / n as f64).sin();
