@@ -7,14 +7,18 @@ use nalgebra::Matrix3;
 #[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Gains {
-    /// k_Π (N/m): toward the grasp plane.
+    /// k_Π (N per unit length; see `LengthUnit`): toward the grasp plane.
     pub k_plane: f64,
     /// k_e (N/rad): toward an equilateral grasp.
     pub k_equilateral: f64,
     /// k_a (N): enlarging the grasp polygon.
     pub k_area: f64,
-    /// k_cm (N/m): the grasp plane toward the centre of mass.
+    /// k_cm (N per unit length): the grasp plane toward the centre of mass.
     pub k_cm: f64,
+    /// k_o (N per unit length), beyond the paper: toward the plane through the contacts'
+    /// centroid normal to the approach, which the palm keeps (0: the paper's forces alone; see
+    /// the planner module).
+    pub k_orientation: f64,
     /// ε_f (N): a contact moves while its tangential force exceeds this.
     pub epsilon_f: f64,
 }
@@ -26,6 +30,7 @@ impl Default for Gains {
             k_equilateral: 1.0,
             k_area: 1.0,
             k_cm: 1.0,
+            k_orientation: 5.0,
             epsilon_f: 0.002,
         }
     }
@@ -76,12 +81,13 @@ impl GraspPlane {
 /// The forces on one contact (N, world frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactForces {
-    /// f_Π, f_e, f_a, f_cm, f_b.
+    /// f_Π, f_e, f_a, f_cm, f_b, and the orientation force f_o.
     pub plane: Vec3,
     pub equilateral: Vec3,
     pub area: Vec3,
     pub center_of_mass: Vec3,
     pub barrier: Vec3,
+    pub orientation: Vec3,
     /// f'_i = f_i − (f_iᵀ v_i) v_i, the sum projected on the tangent plane.
     pub tangential: Vec3,
     /// θ_i, the angle to the next contact about the plane normal (rad).
@@ -129,7 +135,10 @@ pub fn contact_forces(
             let plane_force = (on_plane[i] - points[i]) * (gains.k_plane / length);
             let equilateral = tangent * (gains.k_equilateral * (angle - slot));
             let area = radial * gains.k_area;
-            let total = plane_force + equilateral + area + f_cm + barrier[i];
+            // the plane the palm keeps: through the contacts' centroid, normal to `up`
+            let level = up * (points[i] - plane.centroid).dot(up);
+            let orientation = -level * (gains.k_orientation / length);
+            let total = plane_force + equilateral + area + f_cm + barrier[i] + orientation;
             let v = normals[i];
             ContactForces {
                 plane: plane_force,
@@ -137,6 +146,7 @@ pub fn contact_forces(
                 area,
                 center_of_mass: f_cm,
                 barrier: barrier[i],
+                orientation,
                 tangential: total - v * total.dot(&v),
                 angle,
             }

@@ -1,16 +1,21 @@
 //! The local grasp planner of §V: each contact is a grid point of the membrane, moved over the
 //! evolving surface by the virtual forces of §V-B toward a locally optimal grasp (§V-A).
 //!
-//! Work in progress (issue 5), not yet used by `plan`: the forces are complete and tested; the
-//! grid search and the sub-grid refinement reach exact equilateral, coplanar grasps through c_m
-//! on a sphere (three and four fingers, from a start turned 25° and lifted 3 mm), and on an
-//! ellipsoid of revolution and a cylinder when they start in the preshape's plane — but on the
-//! elongated ones the plane normal to the approach is an unstable balance: a 3 mm tilt grows
-//! until the area force (in-plane, radial, k_a = 1 N) has laid the grasp plane along the
-//! largest section, the axial one, even with f_Π and f_cm measured in units of the object's size
-//! (`LengthUnit::ObjectSize`, default) and with the hand's barriers on. The ignored tests
-//! (`cargo test -- --ignored planner`) record it; a restoring term for the plane's orientation
-//! (the palm follows the approach axis of the preshape) is the next step.
+//! Departures from §V-B, each an option with the paper's behaviour one setting away:
+//! - `LengthUnit::ObjectSize` (default; `Metre` is the paper as written): f_Π and f_cm measure
+//!   distances in units of the object's size ρ, so that every contribution is of order k — the
+//!   paper's "same weight for all the contributions" (§VII-A). In metres the area force
+//!   (k_a = 1 N on a unit vector) outweighs the plane force (k_Π = 1 N/m on centimetres)
+//!   sixty-fold.
+//! - `Gains::k_orientation` (default 5; 0 is the paper): a force toward the plane through the
+//!   contacts' centroid normal to the approach, the plane the palm keeps. Without it the plane
+//!   normal to the approach is an unstable balance on an elongated object: the in-plane radial
+//!   area force tilts a slightly tilted grasp plane further, until the grasp lies along the
+//!   object's largest (axial) section — measured on a 12 cm cylinder from a 1.5 cm tilt. It must
+//!   exceed k_a ρ / r (r the section's radius) to hold the plane level.
+//! - `refine` (default on): the sub-grid refinement of the final grasp (see `refine`).
+//!
+//! Work in progress (issue 5): not yet used by `plan`.
 //!
 //! At each step, on the newest membrane snapshot: the contacts' positions p_i and normals v_i
 //! are read at their grid points; the palm follows the grasp plane along the preshape's

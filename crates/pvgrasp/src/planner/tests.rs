@@ -41,10 +41,10 @@ fn plan_with(
     let hand = Hand::builtin();
     let mut pre = preshape_hand(&hand, e, fingers, table, &Default::default()).unwrap();
     // start away from the optimum: contact 0 turned 25° toward contact 1 about the vertical
-    // axis, contact 1 lifted 3 mm
+    // axis, contact 1 lifted 1.5 cm
     let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 25f64.to_radians());
     pre.contacts[0] = e.centre + turn * (pre.contacts[0] - e.centre);
-    pre.contacts[1].z += 0.003;
+    pre.contacts[1].z += 0.015;
     // the quality forces alone: the hand's barriers (its joint limits, reached by the
     // fingertips 7 cm out on these surfaces) would tilt the truths being tested
     let off = BarrierGains {
@@ -70,7 +70,16 @@ fn plan_with(
             break t;
         }
     };
-    (p.final_grasp().unwrap().clone(), end)
+    let g = p.final_grasp().unwrap();
+    eprintln!(
+        "  {} after {} grid and {} refinement steps, largest |f'| {:.5} N, plane at z {:.4} m",
+        end.name(),
+        p.iterations(),
+        p.refined_steps(),
+        g.max_tangential,
+        g.plane.centroid.z
+    );
+    (g.clone(), end)
 }
 
 /// Coplanar within 1 mm, every θ_i within 3° of 2π/n; returns the plane's distance from c_m.
@@ -93,7 +102,6 @@ fn check_grasp(name: &str, g: &Grasp, end: Termination) -> f64 {
 }
 
 #[test]
-#[ignore = "issue 5, open: from a tilted start the area force outweighs the plane force and the grasp ends off equilateral"]
 fn on_a_sphere_and_an_ellipsoid_the_grasp_is_planar_equilateral_and_through_c_m() {
     let sphere = ellipsoid(Vec3::new(0.0, 0.0, 0.05), Vec3::repeat(0.04));
     // an ellipsoid of revolution about its (vertical) major axis: its sections normal to the
@@ -141,7 +149,6 @@ fn onto_cylinder(centre: Vec3, r: f64, h: f64) -> impl Fn(&Vec3) -> Vec3 {
 }
 
 #[test]
-#[ignore = "issue 5, open: the area force tilts the grasp plane onto the cylinder's axial section"]
 fn on_an_upright_cylinder_k_cm_decides_the_height_of_the_grasp() {
     let (r, h) = (0.03, 0.12);
     let centre = Vec3::new(0.0, 0.0, h / 2.0);
@@ -149,14 +156,14 @@ fn on_an_upright_cylinder_k_cm_decides_the_height_of_the_grasp() {
     let snap = surface(&e, onto_cylinder(centre, r, h));
     for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
         let n = fingers.len();
-        let (g, end) = plan_with(&snap, &e, &fingers, Gains::default(), true);
+        let (g, end) = plan(&snap, &e, &fingers, Gains::default());
         let off = check_grasp("cylinder, k_cm = 1", &g, end);
         assert!(off <= 2e-3, "k_cm = 1: the grasp plane is {off} m from c_m");
         let free = Gains {
             k_cm: 0.0,
             ..Gains::default()
         };
-        let (g, end) = plan_with(&snap, &e, &fingers, free, true);
+        let (g, end) = plan(&snap, &e, &fingers, free);
         check_grasp("cylinder, k_cm = 0", &g, end);
         // the largest equilateral polygon on a cross-section of the cylinder
         let best = 0.5 * n as f64 * r * r * (TAU / n as f64).sin();
