@@ -22,6 +22,7 @@
 //! - [`membrane`]: the elastic membrane that shrinks onto the visual hull (§IV).
 //! - [`reconstruction`]: preshape, hull and membrane together: the object's surface.
 //! - [`hand`]: the hand from URDF: kinematics, hand preshaping, barrier forces (§III-C, §V-B).
+//! - [`grasp`]: reconstruction and planning together, one planner step per membrane step.
 //! - [`planner`]: the local grasp planner on the evolving surface (§V).
 //! - [`fidelity`]: a reconstruction measured against the carved exact hull and the true object.
 
@@ -29,6 +30,7 @@ pub mod acquisition;
 pub mod camera;
 pub mod capture;
 pub mod fidelity;
+pub mod grasp;
 pub mod hand;
 pub mod membrane;
 pub mod mesh;

@@ -47,6 +47,24 @@ pub struct Reconstruction {
     pub timing_ms: [f64; 3],
 }
 
+/// Something that follows a reconstruction as it runs: the grasp planner of §V.
+pub trait Observer {
+    /// Called once, with the preshape and the membrane on its ellipsoid, before the first step.
+    fn start(&mut self, preshape: &Preshape, membrane: &Membrane);
+    /// Called after every membrane step.
+    fn step(&mut self, membrane: &Membrane);
+}
+
+/// An [`Observer`] that only watches the steps.
+struct Steps<F>(F);
+
+impl<F: FnMut(&Membrane)> Observer for Steps<F> {
+    fn start(&mut self, _: &Preshape, _: &Membrane) {}
+    fn step(&mut self, membrane: &Membrane) {
+        (self.0)(membrane)
+    }
+}
+
 /// Reconstructs the object seen in `views` (camera and silhouette per view), above
 /// `table_plane` when given; `on_step` sees the membrane after every step.
 pub fn reconstruct(
@@ -55,6 +73,16 @@ pub fn reconstruct(
     opts: &ReconstructionOptions,
     on_step: impl FnMut(&Membrane),
 ) -> Result<Reconstruction, PreshapeError> {
+    reconstruct_observed(views, table_plane, opts, &mut Steps(on_step))
+}
+
+/// [`reconstruct`], with `observer` told of the start and of every step.
+pub fn reconstruct_observed(
+    views: &[(Camera, Silhouette)],
+    table_plane: Option<[f64; 4]>,
+    opts: &ReconstructionOptions,
+    observer: &mut impl Observer,
+) -> Result<Reconstruction, PreshapeError> {
     let t0 = Instant::now();
     let boxes: Vec<_> = views.iter().map(|(c, s)| (*c, s.bbox)).collect();
     let pre = preshape(&boxes, table_plane, opts.ellipsoid_margin)?;
@@ -62,7 +90,8 @@ pub fn reconstruct(
     let hull = VisualHull::from_silhouettes(views, table_plane);
     let t2 = Instant::now();
     let mut membrane = Membrane::on_ellipsoid(&pre.ellipsoid, opts.membrane.clone());
-    let outcome = membrane.run(&hull, on_step);
+    observer.start(&pre, &membrane);
+    let outcome = membrane.run(&hull, |m| observer.step(m));
     let t3 = Instant::now();
     let surface = membrane.mesh();
     let (volume, center_of_mass) =

@@ -9,7 +9,9 @@ use nalgebra::Matrix3;
 pub struct Gains {
     /// k_Π (N per unit length; see `LengthUnit`): toward the grasp plane.
     pub k_plane: f64,
-    /// k_e (N/rad): toward an equilateral grasp.
+    /// k_e (N/rad): toward an equilateral grasp. Default 5, not the paper's 1: with angles in
+    /// radians, k_e = 1 balances the unit area force 37° off equilateral on the teddy bear's
+    /// section (and 6.8° on a triaxial ellipsoid); 5 brings both within 1°.
     pub k_equilateral: f64,
     /// k_a (N): enlarging the grasp polygon.
     pub k_area: f64,
@@ -27,7 +29,7 @@ impl Default for Gains {
     fn default() -> Self {
         Self {
             k_plane: 1.0,
-            k_equilateral: 1.0,
+            k_equilateral: 5.0,
             k_area: 1.0,
             k_cm: 1.0,
             k_orientation: 5.0,

@@ -258,8 +258,27 @@ impl<'h> Planner<'h> {
             .zip(&normals)
             .map(|(p, v)| p + v * offset)
             .collect();
-        // the palm follows the grasp plane along the approach axis
+        // the palm follows the grasp plane along the approach axis, and turns about it with the
+        // contacts: by the circular mean of the angles from each finger's base to its contact
         let centroid = contacts.iter().sum::<Vec3>() / contacts.len() as f64;
+        let (mut sx, mut sy) = (0.0, 0.0);
+        for (c, &f) in contacts.iter().zip(&self.fingers) {
+            let base = self.rotation * hand.fingers[f].chain.joints[0].origin.translation.vector;
+            let flat = |v: Vec3| v - self.approach * v.dot(&self.approach);
+            let (b, r) = (flat(base), flat(c - centroid));
+            if b.norm() > 1e-9 && r.norm() > 1e-9 {
+                let turn = angle_about(&b, &r, &self.approach);
+                sx += turn.cos();
+                sy += turn.sin();
+            }
+        }
+        if sx != 0.0 || sy != 0.0 {
+            let roll = sy.atan2(sx);
+            self.rotation = UnitQuaternion::from_axis_angle(
+                &nalgebra::Unit::new_normalize(self.approach),
+                roll,
+            ) * self.rotation;
+        }
         let palm = Isometry3::from_parts(
             Translation3::from(centroid - self.approach * self.standoff),
             self.rotation,

@@ -1,0 +1,128 @@
+//! Grasp planning from views (§V, §VII-B): the paper's qualitative results on the built-in teddy
+//! bear (three fingers 120° apart) and bottle (four fingers 90° apart), the grasp plane through
+//! c_m with k_cm = 1, and every final contact on the final surface, reached by the hand within
+//! its joint limits (IK residual ≤ 1 mm). `-- --nocapture` prints the figures.
+
+use pvgrasp::capture::{capture, CaptureOptions};
+use pvgrasp::grasp::{plan_grasp, GraspOptions, GraspPlan};
+use pvgrasp::hand::Hand;
+use pvgrasp::mesh::builtin;
+use pvgrasp::planner::Termination;
+use pvgrasp::silhouette::from_mask;
+use rayon::prelude::*;
+use std::f64::consts::TAU;
+
+const TABLE: Option<[f64; 4]> = Some([0.0, 0.0, 1.0, 0.0]);
+
+fn plan(name: &str, fingers: usize, k_cm: f64) -> GraspPlan {
+    let mesh = builtin::by_name(name).unwrap();
+    let cap = capture(&mesh, &CaptureOptions::default()).unwrap();
+    let views: Vec<_> = cap
+        .recorded
+        .iter()
+        .zip(&cap.masks)
+        .map(|(c, m)| (*c, from_mask(m).unwrap()))
+        .collect();
+    let mut opts = GraspOptions::with_fingers(fingers);
+    opts.planner.gains.k_cm = k_cm;
+    plan_grasp(&views, TABLE, &Hand::builtin(), &opts).unwrap()
+}
+
+/// Checks the final grasp; returns (largest angle error in degrees, plane distance to c_m in
+/// m, polygon area in m²).
+fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
+    let g = &p.grasp;
+    let n = g.contacts.len() as f64;
+    assert_ne!(p.termination, Termination::IterationCap, "{label}");
+    let hand = Hand::builtin();
+    // on the final surface: every contact within 0.1 mm of the membrane's triangles
+    let surface = &p.reconstruction.surface;
+    let solid = pvgrasp::mesh::Solid::new(surface).unwrap();
+    for (i, c) in g.contacts.iter().enumerate() {
+        let d = solid.distance_to_surface(c);
+        assert!(
+            d < 1e-4,
+            "{label}: contact {i} is {d} m off the final surface"
+        );
+    }
+    assert!(
+        g.ik_residual <= 1e-3,
+        "{label}: IK residual {} m",
+        g.ik_residual
+    );
+    for &f in &p.hand_preshape.fingers {
+        for (v, a) in g.joints[f].iter().zip(&hand.fingers[f].chain.actuated) {
+            assert!(
+                *v >= a.lower && *v <= a.upper,
+                "{label}: finger {f} outside its limits"
+            );
+        }
+    }
+    let worst = g
+        .forces
+        .iter()
+        .map(|f| (f.angle - TAU / n).abs().to_degrees())
+        .fold(0.0, f64::max);
+    let off = (g.center_of_mass - g.plane.centroid)
+        .dot(&g.plane.normal)
+        .abs();
+    let c = g.plane.project(&g.center_of_mass);
+    let area: f64 = (0..g.contacts.len())
+        .map(|i| {
+            let j = (i + 1) % g.contacts.len();
+            (g.plane.project(&g.contacts[i]) - c)
+                .cross(&(g.plane.project(&g.contacts[j]) - c))
+                .dot(&g.plane.normal)
+                .abs()
+                / 2.0
+        })
+        .sum();
+    eprintln!(
+        "{label}: {} after {} steps (+{} refined), angles off by ≤ {worst:.2}°, plane {:.2} mm \
+         from c_m, area {:.1} cm², IK residual {:.3} mm, planning {:.1} ms",
+        p.termination.name(),
+        p.iterations,
+        p.refined_steps,
+        off * 1e3,
+        area * 1e4,
+        g.ik_residual * 1e3,
+        p.planning_ms
+    );
+    (worst, off, area)
+}
+
+#[test]
+fn the_papers_teddy_and_bottle_grasps() {
+    let runs: Vec<(&str, usize, f64)> = vec![
+        ("teddy", 3, 1.0),
+        ("teddy", 3, 0.0),
+        ("bottle", 4, 1.0),
+        ("bottle", 4, 0.0),
+    ];
+    let results: Vec<_> = runs
+        .par_iter()
+        .map(|&(name, n, k)| {
+            let label = format!("{name}, {n} fingers, k_cm = {k}");
+            let p = plan(name, n, k);
+            (
+                label,
+                check(&format!("{name}, {n} fingers, k_cm = {k}"), &p),
+            )
+        })
+        .collect();
+    for (label, (worst, off, _)) in &results {
+        assert!(*worst <= 3.0, "{label}: not equilateral ({worst}°)");
+        if label.ends_with("k_cm = 1") {
+            assert!(*off <= 2e-3, "{label}: the plane is {off} m from c_m");
+        }
+    }
+    // with k_cm = 0 nothing holds the plane at c_m: it ends farther from it
+    for k in [0, 2] {
+        let (with, without) = (&results[k].1, &results[k + 1].1);
+        assert!(
+            without.1 >= with.1,
+            "{}: {with:?} vs {without:?}",
+            results[k].0
+        );
+    }
+}
