@@ -354,6 +354,91 @@ fn plan_reconstructs_a_closed_surface_and_writes_the_reconstruction_block() {
     let mesh = pvgrasp::mesh::load::parse_ply(&ply).unwrap();
     assert_eq!(mesh.vertices.len(), 1523);
     assert_eq!(mesh.triangles.len(), 2 * 39 * 39);
+    // the grasp: three contacts on the surface, the hand's 16 joints, the planner's end
+    let contacts = g["contacts"].as_array().unwrap();
+    assert_eq!(contacts.len(), 3);
+    assert_eq!(contacts[0]["finger"], "f0");
+    assert_eq!(g["hand"]["name"], "pvhand");
+    assert_eq!(g["hand"]["joints"].as_object().unwrap().len(), 16);
+    let q = &g["hand"]["palm_pose"]["rotation_xyzw"];
+    let norm: f64 = (0..4).map(|k| q[k].as_f64().unwrap().powi(2)).sum();
+    assert!((norm - 1.0).abs() < 1e-9, "{q}");
+    assert!(
+        g["planner"]["ik_residual"].as_f64().unwrap() < 1e-3,
+        "{}",
+        g["planner"]
+    );
+    assert!(g["planner"]["termination"].is_string());
+    assert!(g["timing_ms"]["planning"].as_f64().unwrap() > 0.0);
+    for c in contacts {
+        let p: Vec<f64> = (0..3).map(|k| c["position"][k].as_f64().unwrap()).collect();
+        let n: f64 = (0..3)
+            .map(|k| c["normal"][k].as_f64().unwrap().powi(2))
+            .sum();
+        assert!((n - 1.0).abs() < 1e-9, "{c}");
+        // on the box's hull: within a few mm of the 6 x 5 x 7 cm box
+        assert!(
+            p[0].abs() < 0.035 && p[1].abs() < 0.03 && p[2] > 0.0 && p[2] < 0.075,
+            "{c}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn plan_takes_fingers_gains_and_a_config_file_and_rejects_bad_ones() {
+    let dir = temp("plan-fingers");
+    let views = small_views(&dir);
+    let out = dir.join("four");
+    let config = dir.join("planner.toml");
+    std::fs::write(
+        &config,
+        "fingers = [\"f0\", \"f1\", \"f2\", \"f3\"]\n[gains]\nk_cm = 0.5\n",
+    )
+    .unwrap();
+    let (code, _, err) = pvgrasp(&[
+        "plan",
+        s(&views),
+        "--out",
+        s(&out),
+        "--use-masks",
+        "--config",
+        s(&config),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let g: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap();
+    assert_eq!(g["contacts"].as_array().unwrap().len(), 4);
+    assert_eq!(g["planner"]["gains"]["k_cm"], 0.5);
+    // a flag overrides the file
+    let out = dir.join("k0");
+    let (code, _, err) = pvgrasp(&[
+        "plan",
+        s(&views),
+        "--out",
+        s(&out),
+        "--use-masks",
+        "--config",
+        s(&config),
+        "--k-cm",
+        "0",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let g: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap();
+    assert_eq!(g["planner"]["gains"]["k_cm"], 0.0);
+    let bad = dir.join("bad");
+    std::fs::write(dir.join("typo.toml"), "[gains]\nk_cmm = 1\n").unwrap();
+    for (args, needle) in [
+        (vec!["--fingers", "9"], "--fingers"),
+        (vec!["--finger-set", "f0,thumb,f2"], "no finger \"thumb\""),
+        (vec!["--config", s(&dir.join("typo.toml"))], "k_cmm"),
+        (vec!["--config", s(&dir.join("none.toml"))], "none.toml"),
+    ] {
+        let mut all = vec!["plan", s(&views), "--out", s(&bad), "--use-masks"];
+        all.extend(args);
+        fails(&all, &bad, needle);
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

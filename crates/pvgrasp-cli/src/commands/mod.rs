@@ -2,6 +2,7 @@
 
 pub mod demo;
 pub mod hand;
+pub mod options;
 pub mod plan;
 pub mod render;
 pub mod segment;
