@@ -126,3 +126,46 @@ fn the_papers_teddy_and_bottle_grasps() {
         );
     }
 }
+
+mod common;
+
+/// Every genus-0 corpus object, captured at 640x480: three and four fingers.
+#[test]
+#[ignore = "issue 5, open: about one case in five ends out of the hand's reach (IK residual 2-30 mm)"]
+fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
+    let Some(dir) = common::corpus() else { return };
+    let objects: Vec<_> = common::corpus_objects(&dir)
+        .into_iter()
+        .filter(|(_, _, genus0)| *genus0)
+        .collect();
+    let hand = Hand::builtin();
+    let lines: Vec<String> = objects
+        .par_iter()
+        .flat_map_iter(|(name, file, _)| {
+            let mesh = pvgrasp::mesh::load_mesh(file).unwrap();
+            let opts = CaptureOptions {
+                size: (640, 480),
+                ..CaptureOptions::default()
+            };
+            let cap = capture(&mesh, &opts).unwrap();
+            let views: Vec<_> = cap
+                .recorded
+                .iter()
+                .zip(&cap.masks)
+                .map(|(c, m)| (*c, from_mask(m).unwrap()))
+                .collect();
+            let hand = &hand;
+            [3usize, 4].into_iter().map(move |n| {
+                let p = plan_grasp(&views, TABLE, hand, &GraspOptions::with_fingers(n))
+                    .unwrap_or_else(|e| panic!("{name}, {n} fingers: {e}"));
+                let (worst, off, _) = check(&format!("{name}, {n} fingers"), &p);
+                format!(
+                    "{name:>11} {n}: {} {worst:.1}° {:.1} mm",
+                    p.termination.name(),
+                    off * 1e3
+                )
+            })
+        })
+        .collect();
+    eprintln!("{}", lines.join("\n"));
+}

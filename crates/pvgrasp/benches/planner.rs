@@ -1,0 +1,62 @@
+//! Speed of the local grasp planner (§V) on the final surface of the built-in teddy bear
+//! (13 masks of 1280x960, n_s = 1,523): from the hand preshape to the planner's end, with three
+//! fingers, on one core (the paper's whole process: about 1.5 s; the target for planning: 5 ms).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use pvgrasp::capture::{capture, CaptureOptions};
+use pvgrasp::hand::{preshape_hand, Hand, PreshapeOptions};
+use pvgrasp::planner::{Planner, PlannerParams};
+use pvgrasp::reconstruction::{reconstruct, ReconstructionOptions};
+use pvgrasp::silhouette::from_mask;
+use std::hint::black_box;
+
+fn benches(c: &mut Criterion) {
+    let mesh = pvgrasp::mesh::builtin::teddy();
+    let cap = capture(&mesh, &CaptureOptions::default()).unwrap();
+    let views: Vec<_> = cap
+        .recorded
+        .iter()
+        .zip(&cap.masks)
+        .map(|(c, m)| (*c, from_mask(m).unwrap()))
+        .collect();
+    let table = Some([0.0, 0.0, 1.0, 0.0]);
+    let rec = reconstruct(&views, table, &ReconstructionOptions::default(), |_| {}).unwrap();
+    let hand = Hand::builtin();
+    let fingers = [0, 1, 2];
+    let pre = preshape_hand(
+        &hand,
+        &rec.preshape.ellipsoid,
+        &fingers,
+        table,
+        &PreshapeOptions::default(),
+    )
+    .unwrap();
+    let surface = rec.membrane.snapshot();
+    let mut g = c.benchmark_group("planner");
+    g.sample_size(20);
+    g.bench_function("hand preshape (teddy, 3 fingers)", |b| {
+        b.iter(|| {
+            black_box(preshape_hand(
+                &hand,
+                &rec.preshape.ellipsoid,
+                &fingers,
+                table,
+                &PreshapeOptions::default(),
+            ))
+        })
+    });
+    g.bench_function("planning on the final surface (teddy, 3 fingers)", |b| {
+        b.iter(|| {
+            let mut p = Planner::new(&hand, &pre, &surface, table, PlannerParams::default());
+            loop {
+                if let Some(t) = p.step(&surface, true) {
+                    break black_box(t);
+                }
+            }
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(planner, benches);
+criterion_main!(planner);
