@@ -65,6 +65,11 @@ pub struct PlannerParams {
     pub max_iterations: usize,
     /// The unit of the distances in f_Π and f_cm.
     pub length_unit: LengthUnit,
+    /// k_reach (N per unit length), part of f_b: pulls a contact whose fingertip target the
+    /// finger cannot reach toward the point it does reach. Off by default: at 5 it cut the
+    /// out-of-reach corpus cases from 22 to 17 of 94 but left the teddy's grasp 4.7° off
+    /// equilateral.
+    pub k_reach: f64,
     /// Beyond the paper: after the grid search, slide the contacts off the grid points to the
     /// forces' balance (see `refine`); false keeps the paper's grid-bound result.
     pub refine: bool,
@@ -82,6 +87,7 @@ impl Default for PlannerParams {
             safety_distance: 0.02,
             max_iterations: 5000,
             length_unit: LengthUnit::ObjectSize,
+            k_reach: 0.0,
             refine: true,
             refine_rate: 0.002,
             refine_max_step: 5e-4,
@@ -290,15 +296,24 @@ impl<'h> Planner<'h> {
             ..IkOptions::default()
         };
         let mut ik_residual: f64 = 0.0;
+        let mut short = Vec::with_capacity(self.fingers.len());
         for (i, &f) in self.fingers.iter().enumerate() {
             let target = (to_palm * nalgebra::Point3::from(fingertips[i])).coords;
             let sol = hand.fingers[f].chain.inverse(&target, &self.joints[f], &ik);
             ik_residual = ik_residual.max(sol.residual);
+            // where the finger gets to, short of its target (world frame)
+            short.push(palm.rotation * (hand.fingers[f].chain.fingertip(&sol.q) - target));
             self.joints[f] = sol.q;
         }
         let configs: Vec<(usize, &DVector<f64>)> =
             self.fingers.iter().map(|&f| (f, &self.joints[f])).collect();
-        let barrier = barrier_forces(hand, &palm, &configs, self.table, &self.params.barrier);
+        let mut barrier =
+            barrier_forces(hand, &palm, &configs, self.table, &self.params.barrier);
+        // reach: a contact whose fingertip target is out of the finger's reach is pulled toward
+        // where the finger does get (k_reach per unit length, as f_Π)
+        for (b, s) in barrier.iter_mut().zip(&short) {
+            *b += s * (self.params.k_reach / length);
+        }
         // the preshape orders the contacts counter-clockwise about the approach direction
         let (plane, forces) = contact_forces(
             &contacts,
