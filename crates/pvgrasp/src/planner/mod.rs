@@ -307,8 +307,7 @@ impl<'h> Planner<'h> {
         }
         let configs: Vec<(usize, &DVector<f64>)> =
             self.fingers.iter().map(|&f| (f, &self.joints[f])).collect();
-        let mut barrier =
-            barrier_forces(hand, &palm, &configs, self.table, &self.params.barrier);
+        let mut barrier = barrier_forces(hand, &palm, &configs, self.table, &self.params.barrier);
         // reach: a contact whose fingertip target is out of the finger's reach is pulled toward
         // where the finger does get (k_reach per unit length, as f_Π)
         for (b, s) in barrier.iter_mut().zip(&short) {
