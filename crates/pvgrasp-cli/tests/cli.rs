@@ -1,58 +1,10 @@
 //! The `pvgrasp` command end to end: outputs, determinism, and clear errors (exit status 2,
 //! one `error:` line naming the file, frame and field, no output left behind) for bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn pvgrasp(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_pvgrasp"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("pvgrasp-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// Renders a small dataset of the built-in box into `dir/views`.
-fn small_views(dir: &Path) -> PathBuf {
-    let views = dir.join("views");
-    let (code, _, err) = pvgrasp(&[
-        "render",
-        "builtin:box",
-        "--out",
-        s(&views),
-        "--size",
-        "400x300",
-    ]);
-    assert_eq!(code, 0, "{err}");
-    views
-}
-
-/// Runs a failing command and checks the error contract; returns the error line.
-fn fails(args: &[&str], out: &Path, needle: &str) -> String {
-    let (code, _, err) = pvgrasp(args);
-    assert_eq!(code, 2, "exit status for {args:?}: {err}");
-    let lines: Vec<&str> = err.lines().collect();
-    assert_eq!(lines.len(), 1, "one line expected: {err}");
-    assert!(lines[0].starts_with("error: "), "{err}");
-    assert!(lines[0].contains(needle), "{:?} lacks {needle:?}", lines[0]);
-    assert!(!out.exists(), "{} was written", out.display());
-    lines[0].to_string()
-}
+use common::{fails, pvgrasp, s, small_views, temp};
+use std::path::Path;
 
 #[test]
 fn render_is_bit_identical_for_a_seed_and_segment_writes_masks_and_boxes() {
@@ -518,92 +470,6 @@ fn plan_reports_views_that_bound_no_region() {
     assert!(
         line.contains("unbounded") || line.contains("no common region"),
         "{line}"
-    );
-    std::fs::remove_dir_all(&dir).ok();
-}
-
-fn tri_hand_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../pvgrasp/tests/data/tri_hand")
-}
-
-#[test]
-fn hand_prints_the_builtin_and_a_urdf_hand_as_json() {
-    let (code, out, err) = pvgrasp(&["hand"]);
-    assert_eq!(code, 0, "{err}");
-    let h: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(h["name"], "pvhand");
-    assert_eq!(h["fingers"].as_array().unwrap().len(), 4);
-    let joints: usize = h["fingers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|f| f["joints"].as_array().unwrap().len())
-        .sum();
-    assert_eq!(joints, 16);
-    let ws = &h["fingers"][0]["workspace"];
-    assert!(ws["max"][0].as_f64().unwrap() > 0.09, "{ws}");
-    let toml = tri_hand_dir().join("tri_hand.toml");
-    let (code, out, err) = pvgrasp(&["hand", "--hand", s(&toml)]);
-    assert_eq!(code, 0, "{err}");
-    let h: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(h["name"], "tri_hand");
-    assert_eq!(h["fingers"][1]["name"], "thumb");
-    // the continuous joint has no position limits
-    assert_eq!(
-        h["fingers"][2]["joints"][0]["lower"],
-        serde_json::Value::Null
-    );
-}
-
-#[test]
-fn bad_hands_give_one_clear_error() {
-    let dir = temp("hand-bad");
-    let urdf = std::fs::read_to_string(tri_hand_dir().join("tri_hand.urdf")).unwrap();
-    let toml = std::fs::read_to_string(tri_hand_dir().join("tri_hand.toml")).unwrap();
-    let case = |name: &str, toml: &str, urdf: &str, needle: &str| {
-        let d = dir.join(name);
-        std::fs::create_dir_all(&d).unwrap();
-        std::fs::write(d.join("tri_hand.urdf"), urdf).unwrap();
-        std::fs::write(d.join("hand.toml"), toml).unwrap();
-        let (code, out, err) = pvgrasp(&["hand", "--hand", s(&d.join("hand.toml"))]);
-        assert_eq!(code, 2, "{name}: {err}");
-        assert!(out.is_empty(), "{name}: printed {out}");
-        let lines: Vec<&str> = err.lines().collect();
-        assert_eq!(lines.len(), 1, "{name}: {err}");
-        assert!(
-            lines[0].starts_with("error: ") && lines[0].contains(needle),
-            "{name}: {err}"
-        );
-    };
-    case(
-        "malformed",
-        &toml,
-        "<robot name='x'><link",
-        "not a valid URDF",
-    );
-    case(
-        "missing-link",
-        &toml.replace("\"t_tip\"", "\"t_nail\""),
-        &urdf,
-        "no link named \"t_nail\"",
-    );
-    case(
-        "not-below-palm",
-        &toml.replace("\"b_tip\"", "\"base_link\""),
-        &urdf,
-        "not a descendant of the palm link",
-    );
-    case(
-        "bad-radius",
-        &toml.replace("fingertip_radius = 0.008", "fingertip_radius = \"big\""),
-        &urdf,
-        "hand.toml",
-    );
-    case(
-        "no-urdf",
-        &toml.replace("tri_hand.urdf", "missing.urdf"),
-        &urdf,
-        "missing.urdf",
     );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,0 +1,55 @@
+//! Helpers shared by the command-line tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+pub fn pvgrasp(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_pvgrasp"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+pub fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("pvgrasp-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Renders a small dataset of the built-in box into `dir/views`.
+pub fn small_views(dir: &Path) -> PathBuf {
+    let views = dir.join("views");
+    let (code, _, err) = pvgrasp(&[
+        "render",
+        "builtin:box",
+        "--out",
+        s(&views),
+        "--size",
+        "400x300",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    views
+}
+
+/// Runs a failing command and checks the error contract; returns the error line.
+pub fn fails(args: &[&str], out: &Path, needle: &str) -> String {
+    let (code, _, err) = pvgrasp(args);
+    assert_eq!(code, 2, "exit status for {args:?}: {err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "one line expected: {err}");
+    assert!(lines[0].starts_with("error: "), "{err}");
+    assert!(lines[0].contains(needle), "{:?} lacks {needle:?}", lines[0]);
+    assert!(!out.exists(), "{} was written", out.display());
+    lines[0].to_string()
+}
