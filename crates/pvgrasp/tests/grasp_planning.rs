@@ -131,7 +131,7 @@ mod common;
 
 /// Every genus-0 corpus object, captured at 640x480: three and four fingers.
 #[test]
-#[ignore = "issue 5, open: about one case in five ends out of the hand's reach (IK residual 2-30 mm)"]
+#[ignore = "issue 5, open: random_011 with three fingers ends 4.4 mm out of the hand's reach"]
 fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
     let Some(dir) = common::corpus() else { return };
     let objects: Vec<_> = common::corpus_objects(&dir)

@@ -17,7 +17,8 @@
 //!   hand cannot reach round its equator. When no pose reaches the grasp plane through the
 //!   centre (or, for a flat object, that plane puts a fingertip below the table), the plane is
 //!   moved toward the palm in steps of `plane_step`, still normal to the approach, the grasp
-//!   still equilateral about the section's centre; `plane_offset` in the result says how far.
+//!   still equilateral about the section's centre, at most `max_plane_shift` of the way to the
+//!   ellipsoid's end; `plane_offset` in the result says how far.
 //! - The palm sits on the approach axis, its approach axis along it, at a standoff beyond the
 //!   object's extent along the axis; the roll about the axis and the standoff are searched
 //!   (the pattern's phase following the fingers' base azimuths), and the pose whose fingers all
@@ -45,8 +46,8 @@ pub struct PreshapeOptions {
     /// Step of the grasp plane's shift toward the palm when the centre plane is out of reach
     /// (m; see the module documentation).
     pub plane_step: f64,
-    /// The farthest shift, as a fraction of the ellipsoid's extent toward the palm (0.75: the
-    /// section's radius is still two thirds of the equator's).
+    /// The farthest shift, as a fraction of the ellipsoid's extent toward the palm (0.85: the
+    /// section's radius is still half the equator's).
     pub max_plane_shift: f64,
 }
 
@@ -59,7 +60,7 @@ impl Default for PreshapeOptions {
             standoff_range: 0.15,
             table_clearance: 0.005,
             plane_step: 0.005,
-            max_plane_shift: 0.75,
+            max_plane_shift: 0.85,
         }
     }
 }

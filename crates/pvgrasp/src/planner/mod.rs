@@ -15,7 +15,10 @@
 //!   exceed k_a ρ / r (r the section's radius) to hold the plane level.
 //! - `refine` (default on): the sub-grid refinement of the final grasp (see `refine`).
 //!
-//! Work in progress (issue 5): not yet used by `plan`.
+//! Reach: a contact only moves where its finger reaches the new target (within
+//! `reach_tolerance`, or better than the present one), the refinement rejects steps that leave
+//! the reach, and a final grasp still short of it gets its palm moved along and turned about
+//! the approach to the pose whose worst finger falls least short.
 //!
 //! At each step, on the newest membrane snapshot: the contacts' positions p_i and normals v_i
 //! are read at their grid points; the palm follows the grasp plane along the preshape's
@@ -65,6 +68,9 @@ pub struct PlannerParams {
     pub max_iterations: usize,
     /// The unit of the distances in f_Π and f_cm.
     pub length_unit: LengthUnit,
+    /// A contact may only move where its finger reaches the target this well (m), or better
+    /// than it reaches the present one.
+    pub reach_tolerance: f64,
     /// k_reach (N per unit length), part of f_b: pulls a contact whose fingertip target the
     /// finger cannot reach toward the point it does reach. Off by default: at 5 it cut the
     /// out-of-reach corpus cases from 22 to 17 of 94 but left the teddy's grasp 4.7° off
@@ -88,6 +94,7 @@ impl Default for PlannerParams {
             max_iterations: 5000,
             length_unit: LengthUnit::ObjectSize,
             k_reach: 0.0,
+            reach_tolerance: 1e-3,
             refine: true,
             refine_rate: 0.002,
             refine_max_step: 5e-4,
@@ -375,6 +382,7 @@ impl<'h> Planner<'h> {
             if at_rest && t != Termination::Converged && self.params.refine {
                 self.refine(snap);
             }
+            self.settle_palm();
             return self.ended;
         }
         self.points = moves;
@@ -409,13 +417,92 @@ impl<'h> Planner<'h> {
                 let mut trial = points.clone();
                 trial[i] = k;
                 let at: Vec<Vec3> = trial.iter().map(|&t| snap.positions[t]).collect();
-                if keeps_order(&at, &grasp.center_of_mass, &self.approach) {
+                if keeps_order(&at, &grasp.center_of_mass, &self.approach)
+                    && self.reachable(snap, grasp, i, k)
+                {
                     points = trial;
                     break;
                 }
             }
         }
         points
+    }
+
+    /// Whether contact `i` of `grasp` may move to grid point `k`: its finger reaches the new
+    /// target (fingertip δ_f + radius off the surface) to within 1 mm with the palm where it is,
+    /// or at least no worse than it reaches the present one (the reach constraint of the
+    /// barrier, made hard).
+    fn reachable(&self, snap: &Snapshot, grasp: &Grasp, i: usize, k: usize) -> bool {
+        let f = self.fingers[i];
+        let chain = &self.hand.fingers[f].chain;
+        let offset = self.params.safety_distance + self.hand.fingertip_radius;
+        let to_palm = grasp.palm.inverse();
+        let local = |p: Vec3| (to_palm * nalgebra::Point3::from(p)).coords;
+        let now = (chain.fingertip(&grasp.joints[f]) - local(grasp.fingertips[i])).norm();
+        let target = local(snap.positions[k] + snap.normals[k] * offset);
+        let ik = IkOptions {
+            tolerance: 1e-4,
+            restarts: 0,
+            max_iterations: 40,
+            ..IkOptions::default()
+        };
+        let sol = chain.inverse(&target, &grasp.joints[f], &ik);
+        sol.residual <= now.max(self.params.reach_tolerance)
+    }
+
+    /// When a finger of the final grasp falls short of its target by more than
+    /// `reach_tolerance`, moves the palm along the approach axis (±3 cm, 2 mm steps) and turns
+    /// it about the axis (±10°, 2° steps) to the pose whose worst finger falls least short.
+    fn settle_palm(&mut self) {
+        let Some(last) = self.history.last() else {
+            return;
+        };
+        if last.ik_residual <= self.params.reach_tolerance {
+            return;
+        }
+        let hand = self.hand;
+        let ik = IkOptions {
+            tolerance: 1e-5,
+            restarts: 2,
+            ..IkOptions::default()
+        };
+        let axis = nalgebra::Unit::new_normalize(self.approach);
+        let mut best = (last.ik_residual, last.palm, last.joints.clone());
+        for s in -15..=15 {
+            for r in -5..=5 {
+                let palm = Isometry3::from_parts(
+                    Translation3::from(
+                        last.palm.translation.vector + self.approach * (s as f64 * 0.002),
+                    ),
+                    UnitQuaternion::from_axis_angle(&axis, (2.0 * r as f64).to_radians())
+                        * last.palm.rotation,
+                );
+                let to_palm = palm.inverse();
+                let mut joints = best.2.clone();
+                let mut worst: f64 = 0.0;
+                for (i, &f) in self.fingers.iter().enumerate() {
+                    let target = (to_palm * nalgebra::Point3::from(last.fingertips[i])).coords;
+                    let sol = hand.fingers[f].chain.inverse(&target, &joints[f], &ik);
+                    worst = worst.max(sol.residual);
+                    joints[f] = sol.q;
+                    if worst >= best.0 {
+                        break;
+                    }
+                }
+                if worst < best.0 {
+                    best = (worst, palm, joints);
+                }
+            }
+        }
+        if best.0 < last.ik_residual {
+            let mut g = last.clone();
+            g.ik_residual = best.0;
+            g.palm = best.1;
+            g.joints = best.2;
+            self.joints = g.joints.clone();
+            self.rotation = g.palm.rotation;
+            self.history.push(g);
+        }
     }
 
     /// After a cycle: back to the grasp of the cycle with the smallest largest ‖f'_i‖.

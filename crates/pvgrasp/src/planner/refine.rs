@@ -93,6 +93,12 @@ impl Planner<'_> {
             }
             let mut next = self.evaluate_at(snap, contacts, normals);
             next.points = points;
+            if next.ik_residual > current.ik_residual.max(self.params.reach_tolerance) {
+                // the step leaves a finger's reach: shorter steps, from where it was
+                rate *= 0.5;
+                self.joints = current.joints.clone();
+                continue;
+            }
             if next.max_tangential > current.max_tangential {
                 rate *= 0.5;
             }
