@@ -45,7 +45,7 @@ fn plan_with(
     let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 25f64.to_radians());
     pre.contacts[0] = e.centre + turn * (pre.contacts[0] - e.centre);
     pre.contacts[1].z += 0.015;
-    // the quality forces alone: the hand's barriers (its joint limits, reached by the
+    // the quality forces alone: the hand's barriers and reach (its joint limits, reached by the
     // fingertips 7 cm out on these surfaces) would tilt the truths being tested
     let off = BarrierGains {
         joint_limit: 0.0,
@@ -62,6 +62,7 @@ fn plan_with(
         } else {
             off
         },
+        reach_tolerance: if hand_limits { 1e-3 } else { f64::INFINITY },
         ..PlannerParams::default()
     };
     let mut p = Planner::new(&hand, &pre, snap, table, params);
