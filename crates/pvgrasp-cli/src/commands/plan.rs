@@ -131,7 +131,9 @@ pub fn run(args: Args) -> Result<()> {
     write_ply(&rec.surface, &ply).with_context(|| format!("{}: cannot write", ply.display()))?;
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     let [pre_ms, hull_ms, _] = rec.timing_ms;
-    let mut grasp = json!({"version": 1, "mode": "serial-interleaved"});
+    // one planner step per membrane step on one thread: the parallel pipeline's rule, not yet its
+    // threads (issue 6)
+    let mut grasp = json!({"version": 1, "mode": "interleaved"});
     let blocks = grasp_blocks(&plan, &hand, &opts);
     for (k, value) in blocks.as_object().expect("an object") {
         grasp[k] = value.clone();
