@@ -28,8 +28,6 @@ struct HullView {
     window: (usize, usize, usize, usize),
     /// The window of the mask (≥ 128 object), row-major.
     crop: GrayImage,
-    /// Whether each pixel of the window is an object pixel, row-major.
-    object: Vec<bool>,
     /// Signed distance (px) from each pixel centre of the window to the silhouette's border.
     field: OnceLock<Vec<f32>>,
 }
@@ -63,7 +61,6 @@ impl HullView {
             (b.vmax + FIELD_MARGIN + 1).min(h),
         );
         let crop = image::imageops::crop_imm(mask, u0, v0, u1 - u0, v1 - v0).to_image();
-        let object = crop.pixels().map(|p| p.0[0] >= 128).collect();
         let window = (
             u0 as usize,
             v0 as usize,
@@ -76,7 +73,6 @@ impl HullView {
             height: h as usize,
             window,
             crop,
-            object,
             field: OnceLock::new(),
         }
     }
@@ -115,7 +111,7 @@ impl HullView {
     /// Whether `p` projects into an object pixel.
     #[inline]
     fn sees_object(&self, p: &Vec3) -> bool {
-        matches!(self.pixel(p), Some((Ok(k), _)) if self.object[k])
+        matches!(self.pixel(p), Some((Ok(k), _)) if self.crop.as_raw()[k] >= 128)
     }
 
     /// The field at the pixel containing `p`'s projection (px) and the point's depth (m);
