@@ -253,8 +253,9 @@ impl Chain {
 
     fn descend(&self, target: &Vec3, mut q: DVector<f64>, opts: &IkOptions) -> IkSolution {
         let mut boost = 1.0;
+        // the fingertip and Jacobian at q, kept from the step that reached q
+        let (mut p, mut jac) = self.jacobian(&q);
         for it in 0..opts.max_iterations {
-            let (p, jac) = self.jacobian(&q);
             let e = target - p;
             let residual = e.norm();
             if residual <= opts.tolerance {
@@ -276,8 +277,9 @@ impl Chain {
             let g = jac.transpose() * DVector::from_column_slice(e.as_slice());
             let dq = box_qp(&h, &g, &lo, &hi);
             let next = self.clamp(&(&q + dq));
-            if (target - self.fingertip(&next)).norm() < residual {
-                q = next;
+            let (p_next, jac_next) = self.jacobian(&next);
+            if (target - p_next).norm() < residual {
+                (q, p, jac) = (next, p_next, jac_next);
                 boost = 1.0;
             } else if boost < 1e6 {
                 boost *= 10.0;
@@ -285,7 +287,7 @@ impl Chain {
                 break;
             }
         }
-        let residual = (target - self.fingertip(&q)).norm();
+        let residual = (target - p).norm();
         IkSolution {
             reached: residual <= opts.tolerance,
             residual,
