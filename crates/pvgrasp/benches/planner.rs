@@ -7,18 +7,12 @@ use pvgrasp::capture::{capture, CaptureOptions};
 use pvgrasp::hand::{preshape_hand, Hand, PreshapeOptions};
 use pvgrasp::planner::{Planner, PlannerParams};
 use pvgrasp::reconstruction::{reconstruct, ReconstructionOptions};
-use pvgrasp::silhouette::from_mask;
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
     let mesh = pvgrasp::mesh::builtin::teddy();
     let cap = capture(&mesh, &CaptureOptions::default()).unwrap();
-    let views: Vec<_> = cap
-        .recorded
-        .iter()
-        .zip(&cap.masks)
-        .map(|(c, m)| (*c, from_mask(m).unwrap()))
-        .collect();
+    let views = cap.silhouettes().unwrap();
     let table = Some([0.0, 0.0, 1.0, 0.0]);
     let rec = reconstruct(&views, table, &ReconstructionOptions::default(), |_| {}).unwrap();
     let hand = Hand::builtin();

@@ -14,6 +14,7 @@ use crate::camera::{Camera, Intrinsics};
 use crate::mesh::Mesh;
 use crate::render::{render, value_noise_2d, RenderedView, Scene, SceneStyle};
 use crate::rng::{mix64, SplitMix64};
+use crate::silhouette::{from_mask, Silhouette};
 use crate::stations::StationLayout;
 use crate::views::{transforms_json, FrameSpec, Transforms};
 use image::{GrayImage, Luma, RgbImage};
@@ -144,7 +145,7 @@ fn noisy_mask(mask: &GrayImage, p: f64, seed: u64) -> GrayImage {
     if p <= 0.0 {
         return mask.clone();
     }
-    let Ok(s) = crate::silhouette::from_mask(mask) else {
+    let Ok(s) = from_mask(mask) else {
         return mask.clone();
     };
     let b = s.bbox;
@@ -161,6 +162,17 @@ fn noisy_mask(mask: &GrayImage, p: f64, seed: u64) -> GrayImage {
 }
 
 impl Capture {
+    /// Each recorded camera with the silhouette of its mask as written, as a reconstruction
+    /// reads them; the error names the view whose mask holds no usable silhouette.
+    pub fn silhouettes(&self) -> Result<Vec<(Camera, Silhouette)>, String> {
+        self.recorded
+            .iter()
+            .zip(&self.masks)
+            .enumerate()
+            .map(|(k, (c, m))| Ok((*c, from_mask(m).map_err(|e| format!("view {k}: {e}"))?)))
+            .collect()
+    }
+
     /// The frames as recorded, with their file names.
     pub fn transforms(&self) -> Transforms {
         let ext = match self.options.format {
@@ -276,7 +288,7 @@ mod tests {
         }
         let noisy = noisy_mask(&mask, 0.02, 3);
         assert_ne!(noisy, mask);
-        let s = crate::silhouette::from_mask(&mask).unwrap();
+        let s = from_mask(&mask).unwrap();
         let b = s.bbox;
         let diag = (((b.umax - b.umin) as f64).powi(2) + ((b.vmax - b.vmin) as f64).powi(2)).sqrt();
         use imageproc::distance_transform::euclidean_squared_distance_transform as edt;

@@ -14,7 +14,6 @@ use crate::capture::{capture, CaptureOptions};
 use crate::membrane::Outcome;
 use crate::mesh::{measure, Mesh, Solid};
 use crate::reconstruction::{reconstruct, ReconstructionOptions};
-use crate::silhouette::from_mask;
 use crate::visual_hull::VisualHull;
 use crate::Vec3;
 use image::GrayImage;
@@ -220,12 +219,8 @@ pub fn evaluate(
 ) -> Result<Evaluation, String> {
     let cap = capture(mesh, capture_opts).map_err(|e| e.to_string())?;
     let table = Some([0.0, 0.0, 1.0, 0.0]);
+    let views = cap.silhouettes()?;
     let masks: Vec<(Camera, GrayImage)> = cap.recorded.iter().copied().zip(cap.masks).collect();
-    let views = masks
-        .iter()
-        .enumerate()
-        .map(|(k, (c, m))| Ok((*c, from_mask(m).map_err(|e| format!("view {k}: {e}"))?)))
-        .collect::<Result<Vec<_>, String>>()?;
     let r = reconstruct(&views, table, opts, |_| {}).map_err(|e| e.to_string())?;
     let hull = VisualHull::new(masks.clone(), table);
     let solid = Solid::new(mesh)?;

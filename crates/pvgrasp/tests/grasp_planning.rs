@@ -8,7 +8,6 @@ use pvgrasp::grasp::{plan_grasp, GraspOptions, GraspPlan};
 use pvgrasp::hand::Hand;
 use pvgrasp::mesh::builtin;
 use pvgrasp::planner::Termination;
-use pvgrasp::silhouette::from_mask;
 use rayon::prelude::*;
 use std::f64::consts::TAU;
 
@@ -17,12 +16,7 @@ const TABLE: Option<[f64; 4]> = Some([0.0, 0.0, 1.0, 0.0]);
 fn plan(name: &str, fingers: usize, k_cm: f64) -> GraspPlan {
     let mesh = builtin::by_name(name).unwrap();
     let cap = capture(&mesh, &CaptureOptions::default()).unwrap();
-    let views: Vec<_> = cap
-        .recorded
-        .iter()
-        .zip(&cap.masks)
-        .map(|(c, m)| (*c, from_mask(m).unwrap()))
-        .collect();
+    let views = cap.silhouettes().unwrap();
     let mut opts = GraspOptions::with_fingers(fingers);
     opts.planner.gains.k_cm = k_cm;
     plan_grasp(&views, TABLE, &Hand::builtin(), &opts).unwrap()
@@ -148,12 +142,7 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
                 ..CaptureOptions::default()
             };
             let cap = capture(&mesh, &opts).unwrap();
-            let views: Vec<_> = cap
-                .recorded
-                .iter()
-                .zip(&cap.masks)
-                .map(|(c, m)| (*c, from_mask(m).unwrap()))
-                .collect();
+            let views = cap.silhouettes().unwrap();
             let hand = &hand;
             [3usize, 4].into_iter().map(move |n| {
                 let p = plan_grasp(&views, TABLE, hand, &GraspOptions::with_fingers(n))
