@@ -33,6 +33,29 @@ pub fn corpus_objects(dir: &std::path::Path) -> Vec<(String, PathBuf, bool)> {
         .collect()
 }
 
+/// Every built-in object, by name.
+pub fn builtin_meshes() -> Vec<(String, pvgrasp::mesh::Mesh)> {
+    pvgrasp::mesh::builtin::NAMES
+        .iter()
+        .map(|n| (n.to_string(), pvgrasp::mesh::builtin::by_name(n).unwrap()))
+        .collect()
+}
+
+/// The corpus objects in `dir` that `keep` (name, genus0) selects, loaded, in corpus order.
+pub fn corpus_meshes(
+    dir: &std::path::Path,
+    keep: impl Fn(&str, bool) -> bool,
+) -> Vec<(String, pvgrasp::mesh::Mesh)> {
+    corpus_objects(dir)
+        .into_iter()
+        .filter(|(name, _, genus0)| keep(name, *genus0))
+        .map(|(name, file, _)| {
+            let mesh = pvgrasp::mesh::load_mesh(&file).unwrap();
+            (name, mesh)
+        })
+        .collect()
+}
+
 /// A fresh temporary folder, unique within the process (tests run in parallel).
 pub fn temp_dir(name: &str) -> PathBuf {
     static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);

@@ -5,9 +5,9 @@
 
 mod common;
 
-use common::{corpus, corpus_objects, independent_mask, iou, temp_dir};
+use common::{builtin_meshes, corpus, corpus_meshes, independent_mask, iou, temp_dir};
 use pvgrasp::capture::{capture, CaptureOptions};
-use pvgrasp::mesh::{builtin, load_mesh, Mesh};
+use pvgrasp::mesh::Mesh;
 use pvgrasp::silhouette::{segment, SegmentOptions};
 use pvgrasp::views::{load, LoadOptions};
 use rayon::prelude::*;
@@ -62,20 +62,11 @@ fn run_all(objects: Vec<(String, Mesh)>) {
 
 #[test]
 fn builtin_objects_segment_and_project_exactly() {
-    run_all(
-        builtin::NAMES
-            .iter()
-            .map(|n| (n.to_string(), builtin::by_name(n).unwrap()))
-            .collect(),
-    );
+    run_all(builtin_meshes());
 }
 
 #[test]
 fn corpus_objects_segment_and_project_exactly() {
     let Some(dir) = corpus() else { return };
-    let objects = corpus_objects(&dir)
-        .into_iter()
-        .map(|(name, file, _)| (name, load_mesh(&file).unwrap()))
-        .collect();
-    run_all(objects);
+    run_all(corpus_meshes(&dir, |_, _| true));
 }

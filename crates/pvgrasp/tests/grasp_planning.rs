@@ -128,20 +128,16 @@ mod common;
 #[ignore = "issue 5, open: random_011 with three fingers ends 4.4 mm out of the hand's reach"]
 fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
     let Some(dir) = common::corpus() else { return };
-    let objects: Vec<_> = common::corpus_objects(&dir)
-        .into_iter()
-        .filter(|(_, _, genus0)| *genus0)
-        .collect();
+    let objects = common::corpus_meshes(&dir, |_, genus0| genus0);
     let hand = Hand::builtin();
     let lines: Vec<String> = objects
         .par_iter()
-        .flat_map_iter(|(name, file, _)| {
-            let mesh = pvgrasp::mesh::load_mesh(file).unwrap();
+        .flat_map_iter(|(name, mesh)| {
             let opts = CaptureOptions {
                 size: (640, 480),
                 ..CaptureOptions::default()
             };
-            let cap = capture(&mesh, &opts).unwrap();
+            let cap = capture(mesh, &opts).unwrap();
             let views = cap.silhouettes().unwrap();
             let hand = &hand;
             [3usize, 4].into_iter().map(move |n| {

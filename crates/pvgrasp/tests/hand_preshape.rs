@@ -5,10 +5,10 @@
 
 mod common;
 
-use common::{corpus, corpus_objects};
+use common::{builtin_meshes, corpus, corpus_meshes};
 use pvgrasp::camera::Intrinsics;
 use pvgrasp::hand::{fingers_collide, preshape_hand, Hand, PreshapeOptions};
-use pvgrasp::mesh::{builtin, load_mesh, Mesh};
+use pvgrasp::mesh::{builtin, Mesh};
 use pvgrasp::preshape::{preshape, Ellipsoid};
 use pvgrasp::render::{render, Scene, SceneStyle};
 use pvgrasp::silhouette::from_mask;
@@ -105,23 +105,13 @@ fn run_all(objects: Vec<(String, Mesh)>) {
 
 #[test]
 fn builtin_objects_get_a_reachable_equilateral_preshape() {
-    run_all(
-        builtin::NAMES
-            .iter()
-            .map(|n| (n.to_string(), builtin::by_name(n).unwrap()))
-            .collect(),
-    );
+    run_all(builtin_meshes());
 }
 
 #[test]
 fn corpus_objects_get_a_reachable_equilateral_preshape() {
     let Some(dir) = corpus() else { return };
-    run_all(
-        corpus_objects(&dir)
-            .into_iter()
-            .map(|(name, file, _)| (name, load_mesh(&file).unwrap()))
-            .collect(),
-    );
+    run_all(corpus_meshes(&dir, |_, _| true));
 }
 
 #[test]

@@ -6,10 +6,10 @@
 
 mod common;
 
-use common::{corpus, corpus_objects};
+use common::{corpus, corpus_meshes};
 use pvgrasp::capture::CaptureOptions;
 use pvgrasp::fidelity::{evaluate, Evaluation};
-use pvgrasp::mesh::{builtin, load_mesh, Mesh};
+use pvgrasp::mesh::{builtin, Mesh};
 use pvgrasp::reconstruction::ReconstructionOptions;
 use rayon::prelude::*;
 
@@ -71,11 +71,10 @@ fn convex_corpus_objects_reach_the_exact_hulls_accuracy() {
     let Some(dir) = corpus() else { return };
     let capture = CaptureOptions::default();
     let convex = ["sphere", "soccerball", "cylinder", "cube", "prism"];
-    let results: Vec<_> = corpus_objects(&dir)
+    let results: Vec<_> = corpus_meshes(&dir, |name, _| convex.contains(&name))
         .into_par_iter()
-        .filter(|(name, _, _)| convex.contains(&name.as_str()))
-        .map(|(name, file, _)| {
-            let e = measured(&name, &load_mesh(&file).unwrap(), &capture);
+        .map(|(name, mesh)| {
+            let e = measured(&name, &mesh, &capture);
             (name, e)
         })
         .collect();
@@ -93,11 +92,10 @@ fn concave_and_holed_corpus_objects_are_wrapped() {
     // the teddy and duck have concavities the membrane bridges, the torus and mug holes it
     // cannot follow; random_022 is where the paper's explicit Euler leaves a point 2.5 mm in V
     let names = ["teddy", "duck", "torus", "mug", "random_022"];
-    corpus_objects(&dir)
+    corpus_meshes(&dir, |name, _| names.contains(&name))
         .into_par_iter()
-        .filter(|(name, _, _)| names.contains(&name.as_str()))
-        .for_each(|(name, file, _)| {
-            let e = measured(&name, &load_mesh(&file).unwrap(), &capture);
+        .for_each(|(name, mesh)| {
+            let e = measured(&name, &mesh, &capture);
             assert_wraps(&name, &e);
         });
 }
