@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{fails, pvgrasp, s, small_views, temp};
+use common::{fails, plan, plan_fails, pvgrasp, s, small_views, temp};
 use std::path::Path;
 
 #[test]
@@ -287,10 +287,7 @@ fn plan_reconstructs_a_closed_surface_and_writes_the_reconstruction_block() {
     let dir = temp("plan");
     let views = small_views(&dir);
     let out = dir.join("plan");
-    let (code, _, err) = pvgrasp(&["plan", s(&views), "--out", s(&out), "--use-masks"]);
-    assert_eq!(code, 0, "{err}");
-    let g: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap();
+    let g = plan(&views, &out, &[]);
     assert_eq!(g["reconstruction"]["points"], 1523);
     assert_eq!(g["reconstruction"]["converged"], true);
     assert_eq!(g["reconstruction"]["surface"], "surface.ply");
@@ -348,36 +345,12 @@ fn plan_takes_fingers_gains_and_a_config_file_and_rejects_bad_ones() {
         "fingers = [\"f0\", \"f1\", \"f2\", \"f3\"]\n[gains]\nk_cm = 0.5\n",
     )
     .unwrap();
-    let (code, _, err) = pvgrasp(&[
-        "plan",
-        s(&views),
-        "--out",
-        s(&out),
-        "--use-masks",
-        "--config",
-        s(&config),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let g: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap();
+    let g = plan(&views, &out, &["--config", s(&config)]);
     assert_eq!(g["contacts"].as_array().unwrap().len(), 4);
     assert_eq!(g["planner"]["gains"]["k_cm"], 0.5);
     // a flag overrides the file
     let out = dir.join("k0");
-    let (code, _, err) = pvgrasp(&[
-        "plan",
-        s(&views),
-        "--out",
-        s(&out),
-        "--use-masks",
-        "--config",
-        s(&config),
-        "--k-cm",
-        "0",
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let g: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap();
+    let g = plan(&views, &out, &["--config", s(&config), "--k-cm", "0"]);
     assert_eq!(g["planner"]["gains"]["k_cm"], 0.0);
     let bad = dir.join("bad");
     std::fs::write(dir.join("typo.toml"), "[gains]\nk_cmm = 1\n").unwrap();
@@ -387,9 +360,7 @@ fn plan_takes_fingers_gains_and_a_config_file_and_rejects_bad_ones() {
         (vec!["--config", s(&dir.join("typo.toml"))], "k_cmm"),
         (vec!["--config", s(&dir.join("none.toml"))], "none.toml"),
     ] {
-        let mut all = vec!["plan", s(&views), "--out", s(&bad), "--use-masks"];
-        all.extend(args);
-        fails(&all, &bad, needle);
+        plan_fails(&views, &bad, &args, needle);
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -404,14 +375,7 @@ fn plan_offers_the_papers_integrator_and_the_attraction_and_rejects_bad_values()
         ("euler", vec!["--membrane", "euler"]),
         ("attraction", vec!["--attraction", "0.01"]),
     ] {
-        let out = dir.join(name);
-        let mut args = vec!["plan", s(&views), "--out", s(&out), "--use-masks"];
-        args.extend(extra);
-        let (code, _, err) = pvgrasp(&args);
-        assert_eq!(code, 0, "{name}: {err}");
-        let g: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap())
-                .unwrap();
+        let g = plan(&views, &dir.join(name), &extra);
         let r = &g["reconstruction"];
         assert_eq!(r["converged"], true, "{name}");
         let expected = if name == "euler" {
@@ -433,8 +397,7 @@ fn plan_offers_the_papers_integrator_and_the_attraction_and_rejects_bad_values()
     let out = dir.join("bad");
     for arg in ["--attraction=-1", "--attraction=nan", "--membrane=implicit"] {
         let flag = arg.split('=').next().unwrap();
-        let args = ["plan", s(&views), "--out", s(&out), "--use-masks", arg];
-        fails(&args, &out, flag);
+        plan_fails(&views, &out, &[arg], flag);
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -462,11 +425,7 @@ fn plan_reports_views_that_bound_no_region() {
         t.as_object_mut().unwrap().remove("table_plane");
     });
     let out = dir.join("plan");
-    let line = fails(
-        &["plan", s(&views), "--out", s(&out), "--use-masks"],
-        &out,
-        "preshaping failed",
-    );
+    let line = plan_fails(&views, &out, &[], "preshaping failed");
     assert!(
         line.contains("unbounded") || line.contains("no common region"),
         "{line}"

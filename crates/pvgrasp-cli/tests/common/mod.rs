@@ -53,3 +53,20 @@ pub fn fails(args: &[&str], out: &Path, needle: &str) -> String {
     assert!(!out.exists(), "{} was written", out.display());
     lines[0].to_string()
 }
+
+/// Runs `pvgrasp plan VIEWS --out OUT --use-masks EXTRA…`, expecting success; returns the
+/// grasp.json it wrote.
+pub fn plan(views: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["plan", s(views), "--out", s(out), "--use-masks"];
+    args.extend(extra);
+    let (code, _, err) = pvgrasp(&args);
+    assert_eq!(code, 0, "plan {extra:?}: {err}");
+    serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap()
+}
+
+/// Runs the same expecting the error contract of [`fails`] with `needle`.
+pub fn plan_fails(views: &Path, out: &Path, extra: &[&str], needle: &str) -> String {
+    let mut args = vec!["plan", s(views), "--out", s(out), "--use-masks"];
+    args.extend(extra);
+    fails(&args, out, needle)
+}
