@@ -161,6 +161,25 @@ pub fn contact_forces(
 mod tests {
     use super::*;
 
+    /// The forces on three contacts with the default gains, no barrier, distances in metres,
+    /// the plane normal toward +z.
+    fn forces_at(
+        points: &[Vec3],
+        normals: &[Vec3],
+        c_m: &Vec3,
+    ) -> (GraspPlane, Vec<ContactForces>) {
+        let barrier = [Vec3::zeros(); 3];
+        contact_forces(
+            points,
+            normals,
+            c_m,
+            &barrier,
+            &Vec3::z(),
+            &Gains::default(),
+            1.0,
+        )
+    }
+
     #[test]
     fn an_equilateral_planar_grasp_through_the_centre_feels_only_the_area_force() {
         let up = Vec3::z();
@@ -175,15 +194,7 @@ mod tests {
             .map(|p| Vec3::new(p.x, p.y, 0.0).normalize())
             .collect();
         let c_m = Vec3::new(0.0, 0.0, 0.02);
-        let (plane, f) = contact_forces(
-            &points,
-            &normals,
-            &c_m,
-            &[Vec3::zeros(); 3],
-            &up,
-            &Gains::default(),
-            1.0,
-        );
+        let (plane, f) = forces_at(&points, &normals, &c_m);
         assert!((plane.normal - up).norm() < 1e-9);
         for c in &f {
             assert!(
@@ -199,7 +210,6 @@ mod tests {
 
     #[test]
     fn each_force_pulls_the_way_section_v_b_says() {
-        let up = Vec3::z();
         // contact 1 lifted out of the plane of 0 and 2 and crowded toward contact 2
         let points = vec![
             Vec3::new(0.05, 0.0, 0.0),
@@ -208,15 +218,7 @@ mod tests {
         ];
         let normals = vec![Vec3::x(), Vec3::x(), Vec3::x()];
         let c_m = Vec3::new(0.0, 0.0, 0.02);
-        let (plane, f) = contact_forces(
-            &points,
-            &normals,
-            &c_m,
-            &[Vec3::zeros(); 3],
-            &up,
-            &Gains::default(),
-            1.0,
-        );
+        let (plane, f) = forces_at(&points, &normals, &c_m);
         // the plane force points back to the plane, the centre-of-mass force from the plane to c_m
         for (c, p) in f.iter().zip(&points) {
             assert!(
