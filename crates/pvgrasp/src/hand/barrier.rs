@@ -72,9 +72,20 @@ fn to_fingertip(jac: &DMatrix<f64>, g: &DVector<f64>) -> Vec3 {
     Vec3::new(v[0], v[1], v[2])
 }
 
+/// One active barrier on a fingertip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Barrier {
+    /// The unit direction (world frame) in which the fingertip moves away from the limit.
+    pub away: Vec3,
+    /// s(d), 0 at the activation distance, 1 at the limit (more beyond it).
+    pub activation: f64,
+    /// The barrier's force g s(d) `away` (N, world frame).
+    pub force: Vec3,
+}
+
 /// The barrier force on each fingertip of `configs` (finger index, joint positions), the palm
 /// at `palm` (palm → world), above `table` ([a, b, c, d], unit upward normal) if given (N,
-/// world frame, in the order of `configs`).
+/// world frame, in the order of `configs`): the sum of its [`barriers`].
 pub fn barrier_forces(
     hand: &Hand,
     palm: &Isometry3<f64>,
@@ -82,6 +93,21 @@ pub fn barrier_forces(
     table: Option<[f64; 4]>,
     gains: &BarrierGains,
 ) -> Vec<Vec3> {
+    barriers(hand, palm, configs, table, gains)
+        .iter()
+        .map(|active| active.iter().map(|b| b.force).sum())
+        .collect()
+}
+
+/// Every active barrier (gain above zero, s(d) above zero) on each fingertip of `configs`, as
+/// [`barrier_forces`] takes them.
+pub fn barriers(
+    hand: &Hand,
+    palm: &Isometry3<f64>,
+    configs: &[(usize, &DVector<f64>)],
+    table: Option<[f64; 4]>,
+    gains: &BarrierGains,
+) -> Vec<Vec<Barrier>> {
     let tips: Vec<Vec3> = configs
         .iter()
         .map(|(f, q)| hand.fingertip_in_world(palm, *f, q))
@@ -92,7 +118,16 @@ pub fn barrier_forces(
         .map(|(i, (f, q))| {
             let finger = &hand.fingers[*f];
             let (_, jac) = finger.chain.jacobian(q);
-            let mut local = Vec3::zeros();
+            let mut active = Vec::new();
+            let mut push = |away: Option<Vec3>, gain: f64, s: f64| {
+                if let Some(away) = away.filter(|_| gain > 0.0 && s > 0.0) {
+                    active.push(Barrier {
+                        away,
+                        activation: s,
+                        force: away * (gain * s),
+                    });
+                }
+            };
             // joint limits
             for (k, a) in finger.chain.actuated.iter().enumerate() {
                 if !(a.lower.is_finite() && a.upper.is_finite()) || a.upper <= a.lower {
@@ -108,31 +143,36 @@ pub fn barrier_forces(
                 if s > 0.0 {
                     let mut g = DVector::zeros(q.len());
                     g[k] = sign;
-                    if let Some(dir) = to_fingertip(&jac, &g).try_normalize(1e-12) {
-                        local += dir * (gains.joint_limit * s);
-                    }
+                    let away = to_fingertip(&jac, &g).try_normalize(1e-12);
+                    push(away.map(|v| palm.rotation * v), gains.joint_limit, s);
                 }
             }
             // singular configurations
             let w = finger.chain.manipulability(q) / finger.typical_manipulability;
             let s = shape(w, gains.singularity_margin);
             if s > 0.0 {
+                // differences within the joint limits: at a limit that straightens the finger
+                // (a singularity there) a central difference would straddle the kink of
+                // √det(J Jᵀ) and give a direction at random
                 let h = 1e-4;
                 let g = DVector::from_fn(q.len(), |k, _| {
                     let mut up = (*q).clone();
                     let mut down = (*q).clone();
                     up[k] += h;
                     down[k] -= h;
-                    finger.chain.manipulability(&up) - finger.chain.manipulability(&down)
+                    let (up, down) = (finger.chain.clamp(&up), finger.chain.clamp(&down));
+                    let step = up[k] - down[k];
+                    if step <= 0.0 {
+                        return 0.0;
+                    }
+                    (finger.chain.manipulability(&up) - finger.chain.manipulability(&down)) / step
                 });
-                if let Some(dir) = to_fingertip(&jac, &g).try_normalize(1e-15) {
-                    local += dir * (gains.singularity * s);
-                }
+                let away = to_fingertip(&jac, &g).try_normalize(1e-15);
+                push(away.map(|v| palm.rotation * v), gains.singularity, s);
             }
             // the palm
             let s = shape(hand.palm_gap(*f, q), gains.palm_margin);
-            local += hand.approach_axis * (gains.palm * s);
-            let mut force = palm.rotation * local;
+            push(Some(palm.rotation * hand.approach_axis), gains.palm, s);
             // other fingers
             for (j, other) in tips.iter().enumerate() {
                 if j == i {
@@ -140,18 +180,19 @@ pub fn barrier_forces(
                 }
                 let away = tips[i] - other;
                 let d = away.norm() - 2.0 * hand.fingertip_radius;
-                let s = shape(d, gains.finger_margin);
-                if let Some(dir) = away.try_normalize(1e-12).filter(|_| s > 0.0) {
-                    force += dir * (gains.finger * s);
-                }
+                push(
+                    away.try_normalize(1e-12),
+                    gains.finger,
+                    shape(d, gains.finger_margin),
+                );
             }
             // the table
             if let Some([a, b, c, dt]) = table {
                 let n = Vec3::new(a, b, c);
                 let d = n.dot(&tips[i]) + dt - hand.fingertip_radius - gains.table_clearance;
-                force += n * (gains.table * shape(d, gains.table_margin));
+                push(Some(n), gains.table, shape(d, gains.table_margin));
             }
-            force
+            active
         })
         .collect()
 }

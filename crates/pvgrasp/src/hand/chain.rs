@@ -101,6 +101,9 @@ pub struct IkOptions {
     /// The damping λ (m) of Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e, far from the target; it shrinks in
     /// proportion to the residual within 1 cm of it.
     pub damping: f64,
+    /// The trust region of one iteration: the largest change of a joint (rad, or m for a
+    /// prismatic joint).
+    pub max_step: f64,
     /// Starts besides the given one (mid-range, then seeded random configurations).
     pub restarts: usize,
 }
@@ -111,6 +114,7 @@ impl Default for IkOptions {
             tolerance: 1e-5,
             max_iterations: 100,
             damping: 5e-3,
+            max_step: 0.3,
             restarts: 8,
         }
     }
@@ -269,9 +273,10 @@ impl Chain {
             // damping fades as the target nears (λ ∝ the residual below 1 cm), so that the
             // last iterations converge like Gauss–Newton; it grows again after a failed step
             let lambda = boost * opts.damping * (residual / 0.01).min(1.0);
-            // the damped step within the joint limits and a 0.3 rad (or m) trust region
-            let lo = DVector::from_fn(self.dof(), |c, _| (self.actuated[c].lower - q[c]).max(-0.3));
-            let hi = DVector::from_fn(self.dof(), |c, _| (self.actuated[c].upper - q[c]).min(0.3));
+            // the damped step within the joint limits and the trust region
+            let m = opts.max_step;
+            let lo = DVector::from_fn(self.dof(), |c, _| (self.actuated[c].lower - q[c]).max(-m));
+            let hi = DVector::from_fn(self.dof(), |c, _| (self.actuated[c].upper - q[c]).min(m));
             let h = jac.transpose() * &jac
                 + DMatrix::identity(self.dof(), self.dof()) * lambda * lambda;
             let g = jac.transpose() * DVector::from_column_slice(e.as_slice());

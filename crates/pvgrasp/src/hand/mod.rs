@@ -18,7 +18,7 @@ mod describe;
 mod preshape;
 mod urdf;
 
-pub use barrier::{barrier_forces, BarrierGains};
+pub use barrier::{barrier_forces, barriers, Barrier, BarrierGains};
 pub use chain::{ActuatedJoint, Chain, ChainJoint, Drive, IkOptions, IkSolution, Motion};
 pub use collision::{capsules, fingers_collide, Capsule};
 pub use describe::{describe, FingerDescription, HandDescription, JointDescription, Workspace};

@@ -92,6 +92,10 @@ pub struct ContactForces {
     pub orientation: Vec3,
     /// f'_i = f_i − (f_iᵀ v_i) v_i, the sum projected on the tangent plane.
     pub tangential: Vec3,
+    /// f'_i less its part that would carry the contact out of its finger's reach (the
+    /// planner's gradient projection on the reachable set; `tangential` where the finger
+    /// reaches with room to spare, and as [`contact_forces`] returns it).
+    pub free: Vec3,
     /// θ_i, the angle to the next contact about the plane normal (rad).
     pub angle: f64,
 }
@@ -142,6 +146,7 @@ pub fn contact_forces(
             let orientation = -level * (gains.k_orientation / length);
             let total = plane_force + equilateral + area + f_cm + barrier[i] + orientation;
             let v = normals[i];
+            let tangential = total - v * total.dot(&v);
             ContactForces {
                 plane: plane_force,
                 equilateral,
@@ -149,7 +154,8 @@ pub fn contact_forces(
                 center_of_mass: f_cm,
                 barrier: barrier[i],
                 orientation,
-                tangential: total - v * total.dot(&v),
+                tangential,
+                free: tangential,
                 angle,
             }
         })

@@ -15,19 +15,28 @@
 //!   exceed k_a ρ / r (r the section's radius) to hold the plane level.
 //! - `refine` (default on): the sub-grid refinement of the final grasp (see `refine`).
 //!
-//! Reach: a contact only moves where its finger reaches the new target (within
-//! `reach_tolerance`, or better than the present one), the refinement rejects steps that leave
-//! the reach, and a final grasp still short of it gets its palm moved along and turned about
-//! the approach to the pose whose worst finger falls least short.
+//! The hand's limits (§V-B: f_b is "aimed at avoiding the motion of the fingers along
+//! directions that cause the reaching of joint limits, joint or hand singularities, and the
+//! collision between fingers or with the palm"): besides adding the barrier forces to f_i, the
+//! planner projects the motion — of the part of f'_i that points toward an active barrier's
+//! limit, the fraction s(d) is held back (all of it at the limit), and a finger that falls
+//! short of its target holds back all of f'_i that carries the target farther from where the
+//! finger gets (`ContactForces::free`, what moves the contacts and what ε_f is tested on). A
+//! contact also only moves where its finger reaches the new target (within `reach_tolerance`,
+//! or better than the present one); the palm follows the contacts, and moves against the
+//! fingers' mean shortfall when they fall short (up to `max_palm_shift`); the refinement
+//! rejects steps that leave the reach; and a final grasp still short of it gets its palm moved
+//! along and turned about the approach to the pose whose worst finger falls least short.
 //!
 //! At each step, on the newest membrane snapshot: the contacts' positions p_i and normals v_i
-//! are read at their grid points; the palm follows the grasp plane along the preshape's
-//! approach axis at the preshape's standoff; each finger reaches its fingertip target
-//! p_i + v_i (δ_f + fingertip radius) by IK (warm-started), which gives the barrier forces f_b;
-//! then f_i = f_Πi + f_ei + f_ai + f_cm + f_bi ([`contact_forces`]), f'_i its tangential part,
-//! and a contact whose ‖f'_i‖ > ε_f moves to the point of its ring (the eight around it, Fig. 7)
-//! whose direction from it is closest to f'_i — unless another contact holds that point or the
-//! move would change the fingers' order around the plane (then the next best point, or none).
+//! are read at their grid points; the palm follows the contacts' centroid at the preshape's
+//! offset from it (less the shift above) and turns about the approach with them; each finger
+//! reaches its fingertip target p_i + v_i (δ_f + fingertip radius) by IK (warm-started), which
+//! gives the barrier forces f_b; then f_i = f_Πi + f_ei + f_ai + f_cm + f_bi
+//! ([`contact_forces`]), f'_i its tangential part, and a contact whose ‖f'_i‖ (held back as
+//! above) exceeds ε_f moves to the point of its ring (the eight around it, Fig. 7) whose
+//! direction from it is closest to f'_i — unless another contact holds that point or the move
+//! would change the fingers' order around the plane (then the next best point, or none).
 //!
 //! Ending, on the surface at rest (the membrane at equilibrium): `Converged` when every
 //! ‖f'_i‖ ≤ ε_f; `Cycling` when a grasp repeats (a grid cannot satisfy ε_f = 0.002 N exactly:
@@ -35,15 +44,20 @@
 //! the smallest largest ‖f'_i‖ is kept; `IterationCap` at `max_iterations`.
 
 mod forces;
+mod reach;
+use reach::hold_back;
 mod refine;
 
 pub use forces::{angle_about, contact_forces, ContactForces, Gains, GraspPlane};
 
-use crate::hand::{barrier_forces, BarrierGains, Hand, HandPreshape, IkOptions};
+use crate::hand::{barriers, BarrierGains, Hand, HandPreshape};
 use crate::membrane::Snapshot;
 use crate::Vec3;
-use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion};
+use nalgebra::{DVector, Isometry3, UnitQuaternion};
 use std::collections::HashMap;
+
+/// The planner's IK tolerance on a fingertip target (m).
+const IK_TOLERANCE: f64 = 1e-5;
 
 /// The unit of the distances in f_Π and f_cm.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -83,6 +97,9 @@ pub struct PlannerParams {
     pub refine_rate: f64,
     pub refine_max_step: f64,
     pub refine_steps: usize,
+    /// How far the palm may move from the preshape's place relative to the contacts (m) so
+    /// that the fingers reach (0: the palm keeps the preshape's offset).
+    pub max_palm_shift: f64,
 }
 
 impl Default for PlannerParams {
@@ -99,6 +116,7 @@ impl Default for PlannerParams {
             refine_rate: 0.002,
             refine_max_step: 5e-4,
             refine_steps: 3000,
+            max_palm_shift: 0.03,
         }
     }
 }
@@ -138,7 +156,8 @@ pub struct Grasp {
     pub joints: Vec<DVector<f64>>,
     /// The largest IK residual of a grasping finger (m).
     pub ik_residual: f64,
-    /// The centre of mass c_m of the surface (m), the grasp plane, and the largest ‖f'_i‖ (N).
+    /// The centre of mass c_m of the surface (m), the grasp plane, and the largest ‖f'_i‖ (N)
+    /// less what the fingers' reach holds back (`ContactForces::free`).
     pub center_of_mass: Vec3,
     pub plane: GraspPlane,
     pub max_tangential: f64,
@@ -154,8 +173,10 @@ pub struct Planner<'h> {
     points: Vec<usize>,
     approach: Vec3,
     rotation: UnitQuaternion<f64>,
-    /// Distance from the palm origin to the contacts' centroid along the approach (m).
-    standoff: f64,
+    /// From the contacts' centroid to the palm origin (m, world frame): the preshape's, and
+    /// the present one (moved when the fingers fall short, see `reach`).
+    preshape_offset: Vec3,
+    palm_offset: Vec3,
     joints: Vec<DVector<f64>>,
     iterations: usize,
     history: Vec<Grasp>,
@@ -166,6 +187,12 @@ pub struct Planner<'h> {
     c_m: Option<(usize, Vec3, f64)>,
     /// Steps of the refinement, once it has run.
     refined_steps: usize,
+    /// Whether the refinement is running. Then the palm does not turn about the approach with
+    /// the contacts (a palm that followed a joint turn of all contacts would leave the barrier
+    /// forces that drive it unchanged, and the contacts would slide round for ever), and the
+    /// IK only continues from the present joints, without restarts (another branch of a
+    /// finger's IK would make the forces jump between nearby grasps).
+    refining: bool,
 }
 
 impl<'h> Planner<'h> {
@@ -191,7 +218,7 @@ impl<'h> Planner<'h> {
             points.push(nearest);
         }
         let centroid = preshape.contacts.iter().sum::<Vec3>() / preshape.contacts.len() as f64;
-        let standoff = (centroid - preshape.palm.translation.vector).dot(&preshape.approach);
+        let offset = preshape.palm.translation.vector - centroid;
         Self {
             hand,
             params,
@@ -200,7 +227,8 @@ impl<'h> Planner<'h> {
             points,
             approach: preshape.approach,
             rotation: preshape.palm.rotation,
-            standoff,
+            preshape_offset: offset,
+            palm_offset: offset,
             joints: preshape.joints.clone(),
             iterations: 0,
             history: Vec::new(),
@@ -208,6 +236,7 @@ impl<'h> Planner<'h> {
             ended: None,
             c_m: None,
             refined_steps: 0,
+            refining: false,
         }
     }
 
@@ -285,43 +314,28 @@ impl<'h> Planner<'h> {
                 sy += turn.sin();
             }
         }
-        if sx != 0.0 || sy != 0.0 {
+        if !self.refining && (sx != 0.0 || sy != 0.0) {
             let roll = sy.atan2(sx);
             self.rotation = UnitQuaternion::from_axis_angle(
                 &nalgebra::Unit::new_normalize(self.approach),
                 roll,
             ) * self.rotation;
         }
-        let palm = Isometry3::from_parts(
-            Translation3::from(centroid - self.approach * self.standoff),
-            self.rotation,
-        );
-        let to_palm = palm.inverse();
-        let ik = IkOptions {
-            tolerance: 1e-5,
-            restarts: 2,
-            ..IkOptions::default()
-        };
-        let mut ik_residual: f64 = 0.0;
-        let mut short = Vec::with_capacity(self.fingers.len());
-        for (i, &f) in self.fingers.iter().enumerate() {
-            let target = (to_palm * nalgebra::Point3::from(fingertips[i])).coords;
-            let sol = hand.fingers[f].chain.inverse(&target, &self.joints[f], &ik);
-            ik_residual = ik_residual.max(sol.residual);
-            // where the finger gets to, short of its target (world frame)
-            short.push(palm.rotation * (hand.fingers[f].chain.fingertip(&sol.q) - target));
-            self.joints[f] = sol.q;
-        }
+        let (palm, ik_residual, short) = self.reach(&centroid, &fingertips);
         let configs: Vec<(usize, &DVector<f64>)> =
             self.fingers.iter().map(|&f| (f, &self.joints[f])).collect();
-        let mut barrier = barrier_forces(hand, &palm, &configs, self.table, &self.params.barrier);
+        let active = barriers(hand, &palm, &configs, self.table, &self.params.barrier);
+        let mut barrier: Vec<Vec3> = active
+            .iter()
+            .map(|a| a.iter().map(|b| b.force).sum())
+            .collect();
         // reach: a contact whose fingertip target is out of the finger's reach is pulled toward
         // where the finger does get (k_reach per unit length, as f_Π)
         for (b, s) in barrier.iter_mut().zip(&short) {
             *b += s * (self.params.k_reach / length);
         }
         // the preshape orders the contacts counter-clockwise about the approach direction
-        let (plane, forces) = contact_forces(
+        let (plane, mut forces) = contact_forces(
             &contacts,
             &normals,
             &c_m,
@@ -330,10 +344,20 @@ impl<'h> Planner<'h> {
             &self.params.gains,
             length,
         );
-        let max_tangential = forces
-            .iter()
-            .map(|c| c.tangential.norm())
-            .fold(0.0, f64::max);
+        for (i, f) in forces.iter_mut().enumerate() {
+            // §V-B: the barriers avoid "the motion of the fingers along directions that cause
+            // the reaching of" their limits: of f'_i's part toward each active limit, the
+            // fraction s(d) is held back (all of it at the limit)
+            for b in &active[i] {
+                hold_back(&mut f.free, &-b.away, &normals[i], b.activation.min(1.0));
+            }
+            // and a finger that falls short of its target (by more than the IK's tolerance) is
+            // at the edge of its reach: what carries the target farther is held back
+            if short[i].norm() > 2.0 * IK_TOLERANCE {
+                hold_back(&mut f.free, &-short[i], &normals[i], 1.0);
+            }
+        }
+        let max_tangential = forces.iter().map(|c| c.free.norm()).fold(0.0, f64::max);
         Grasp {
             iteration: self.iterations,
             membrane_step: snap.step,
@@ -394,7 +418,7 @@ impl<'h> Planner<'h> {
         let eps = self.params.gains.epsilon_f;
         let mut points = self.points.clone();
         for i in 0..points.len() {
-            let f = grasp.forces[i].tangential;
+            let f = grasp.forces[i].free;
             if f.norm() <= eps {
                 continue;
             }
@@ -428,83 +452,6 @@ impl<'h> Planner<'h> {
         points
     }
 
-    /// Whether contact `i` of `grasp` may move to grid point `k`: its finger reaches the new
-    /// target (fingertip δ_f + radius off the surface) to within 1 mm with the palm where it is,
-    /// or at least no worse than it reaches the present one (the reach constraint of the
-    /// barrier, made hard).
-    fn reachable(&self, snap: &Snapshot, grasp: &Grasp, i: usize, k: usize) -> bool {
-        let f = self.fingers[i];
-        let chain = &self.hand.fingers[f].chain;
-        let offset = self.params.safety_distance + self.hand.fingertip_radius;
-        let to_palm = grasp.palm.inverse();
-        let local = |p: Vec3| (to_palm * nalgebra::Point3::from(p)).coords;
-        let now = (chain.fingertip(&grasp.joints[f]) - local(grasp.fingertips[i])).norm();
-        let target = local(snap.positions[k] + snap.normals[k] * offset);
-        let ik = IkOptions {
-            tolerance: 1e-4,
-            restarts: 0,
-            max_iterations: 40,
-            ..IkOptions::default()
-        };
-        let sol = chain.inverse(&target, &grasp.joints[f], &ik);
-        sol.residual <= now.max(self.params.reach_tolerance)
-    }
-
-    /// When a finger of the final grasp falls short of its target by more than
-    /// `reach_tolerance`, moves the palm along the approach axis (±3 cm, 2 mm steps) and turns
-    /// it about the axis (±10°, 2° steps) to the pose whose worst finger falls least short.
-    fn settle_palm(&mut self) {
-        let Some(last) = self.history.last() else {
-            return;
-        };
-        if last.ik_residual <= self.params.reach_tolerance {
-            return;
-        }
-        let hand = self.hand;
-        let ik = IkOptions {
-            tolerance: 1e-5,
-            restarts: 2,
-            ..IkOptions::default()
-        };
-        let axis = nalgebra::Unit::new_normalize(self.approach);
-        let mut best = (last.ik_residual, last.palm, last.joints.clone());
-        for s in -15..=15 {
-            for r in -5..=5 {
-                let palm = Isometry3::from_parts(
-                    Translation3::from(
-                        last.palm.translation.vector + self.approach * (s as f64 * 0.002),
-                    ),
-                    UnitQuaternion::from_axis_angle(&axis, (2.0 * r as f64).to_radians())
-                        * last.palm.rotation,
-                );
-                let to_palm = palm.inverse();
-                let mut joints = best.2.clone();
-                let mut worst: f64 = 0.0;
-                for (i, &f) in self.fingers.iter().enumerate() {
-                    let target = (to_palm * nalgebra::Point3::from(last.fingertips[i])).coords;
-                    let sol = hand.fingers[f].chain.inverse(&target, &joints[f], &ik);
-                    worst = worst.max(sol.residual);
-                    joints[f] = sol.q;
-                    if worst >= best.0 {
-                        break;
-                    }
-                }
-                if worst < best.0 {
-                    best = (worst, palm, joints);
-                }
-            }
-        }
-        if best.0 < last.ik_residual {
-            let mut g = last.clone();
-            g.ik_residual = best.0;
-            g.palm = best.1;
-            g.joints = best.2;
-            self.joints = g.joints.clone();
-            self.rotation = g.palm.rotation;
-            self.history.push(g);
-        }
-    }
-
     /// After a cycle: back to the grasp of the cycle with the smallest largest ‖f'_i‖.
     fn settle_on_best_of_cycle(&mut self) {
         let start = self.seen.get(&self.points).copied().unwrap_or(0);
@@ -516,7 +463,7 @@ impl<'h> Planner<'h> {
         if let Some(k) = best {
             let g = self.history[k].clone();
             self.points = g.points.clone();
-            self.joints = g.joints.clone();
+            self.restore(&g);
             self.history.push(Grasp {
                 iteration: self.iterations,
                 ..g

@@ -86,7 +86,7 @@ fn plan_with(
 /// Coplanar within 1 mm, every θ_i within 3° of 2π/n; returns the plane's distance from c_m.
 fn check_grasp(name: &str, g: &Grasp, end: Termination) -> f64 {
     let n = g.contacts.len();
-    assert_ne!(end, Termination::IterationCap, "{name}");
+    assert_eq!(end, Termination::Converged, "{name}");
     let residual = g.plane.residual(&g.contacts);
     assert!(residual <= 1e-3, "{name}: plane residual {residual} m");
     for (i, f) in g.forces.iter().enumerate() {
