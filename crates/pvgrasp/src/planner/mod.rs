@@ -351,10 +351,12 @@ impl<'h> Planner<'h> {
             for b in &active[i] {
                 hold_back(&mut f.free, &-b.away, &normals[i], b.activation.min(1.0));
             }
-            // and a finger that falls short of its target (by more than the IK's tolerance) is
-            // at the edge of its reach: what carries the target farther is held back
-            if short[i].norm() > 2.0 * IK_TOLERANCE {
-                hold_back(&mut f.free, &-short[i], &normals[i], 1.0);
+            // and a finger that falls short of its target is at the edge of its reach: of what
+            // carries the target farther, a share that grows from 0 at the IK's tolerance to
+            // all of it ten tolerances further (a step would make the forces jump)
+            let share = ((short[i].norm() - IK_TOLERANCE) / (10.0 * IK_TOLERANCE)).clamp(0.0, 1.0);
+            if share > 0.0 {
+                hold_back(&mut f.free, &-short[i], &normals[i], share);
             }
         }
         let max_tangential = forces.iter().map(|c| c.free.norm()).fold(0.0, f64::max);

@@ -14,7 +14,7 @@ impl Planner<'_> {
     /// `self.joints`). Returns the palm, the largest IK residual (m) and, per finger, where its
     /// fingertip ends relative to its target (m, world frame).
     ///
-    /// While a finger falls short by more than half `reach_tolerance`, the palm is moved by
+    /// While a finger falls short by more than a quarter of `reach_tolerance`, the palm moves by
     /// the opposite of the fingers' mean shortfall (up to twice, and at most `max_palm_shift`
     /// from the preshape's offset), kept if the worst finger then falls less short; the move
     /// is remembered for the next steps.
@@ -25,7 +25,7 @@ impl Planner<'_> {
     ) -> (Isometry3<f64>, f64, Vec<Vec3>) {
         let mut best = self.reach_with(centroid + self.palm_offset, fingertips, &self.joints);
         for _ in 0..2 {
-            if best.1 <= 0.5 * self.params.reach_tolerance || self.params.max_palm_shift <= 0.0 {
+            if best.1 <= 0.25 * self.params.reach_tolerance || self.params.max_palm_shift <= 0.0 {
                 break;
             }
             let mean = best.2.iter().sum::<Vec3>() / best.2.len() as f64;
