@@ -73,11 +73,14 @@ fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
         .sum();
     eprintln!(
         "{label}: {} after {} steps (+{} refined), angles off by ≤ {worst:.2}°, plane {:.2} mm \
-         from c_m, area {:.1} cm², IK residual {:.3} mm, planning {:.1} ms",
+         from c_m (at z {:.1} mm, c_m at {:.1} mm), area {:.2} cm², IK residual {:.3} mm, \
+         planning {:.1} ms",
         p.termination.name(),
         p.iterations,
         p.refined_steps,
         off * 1e3,
+        g.plane.centroid.z * 1e3,
+        g.center_of_mass.z * 1e3,
         area * 1e4,
         g.ik_residual * 1e3,
         p.planning_ms
@@ -110,14 +113,21 @@ fn the_papers_teddy_and_bottle_grasps() {
             assert!(*off <= 2e-3, "{label}: the plane is {off} m from c_m");
         }
     }
-    // with k_cm = 0 nothing holds the plane at c_m: it ends farther from it
+    // with k_cm = 0 nothing holds the plane at c_m: it ends farther from it, on the teddy with
+    // a polygon no smaller; on the bottle's straight body every section is the same, and the
+    // polygon does not change significantly (§VII-B: "for the particular bottle's shape")
     for k in [0, 2] {
         let (with, without) = (&results[k].1, &results[k + 1].1);
-        assert!(
-            without.1 >= with.1,
-            "{}: {with:?} vs {without:?}",
-            results[k].0
-        );
+        let label = &results[k].0;
+        assert!(without.1 >= with.1, "{label}: {with:?} vs {without:?}");
+        if label.starts_with("teddy") {
+            assert!(without.2 >= with.2, "{label}: {with:?} vs {without:?}");
+        } else {
+            assert!(
+                (without.2 / with.2 - 1.0).abs() <= 0.03,
+                "{label}: {with:?} vs {without:?}"
+            );
+        }
     }
 }
 

@@ -156,6 +156,9 @@ pub struct Grasp {
     pub joints: Vec<DVector<f64>>,
     /// The largest IK residual of a grasping finger (m).
     pub ik_residual: f64,
+    /// Per grasping finger, where its fingertip ends relative to its target (m, world frame):
+    /// zero when the finger reaches it.
+    pub shortfalls: Vec<Vec3>,
     /// The centre of mass c_m of the surface (m), the grasp plane, and the largest ‖f'_i‖ (N)
     /// less what the fingers' reach holds back (`ContactForces::free`).
     pub center_of_mass: Vec3,
@@ -370,6 +373,7 @@ impl<'h> Planner<'h> {
             palm,
             joints: self.joints.clone(),
             ik_residual,
+            shortfalls: short,
             center_of_mass: c_m,
             plane,
             max_tangential,

@@ -188,3 +188,68 @@ fn polygon_area(points: &[Vec3], normal: &Vec3) -> f64 {
         .abs()
         / 2.0
 }
+
+/// An egg upright, wider below its middle: the sphere of radius `r` about `centre` with its
+/// sections scaled by 1 − a (z − z_c)/r. Its widest section lies 0.37 r below the centre for
+/// a = 0.5, its centre of mass 0.19 r below it.
+fn onto_egg(centre: Vec3, r: f64, a: f64) -> impl Fn(&Vec3) -> Vec3 {
+    move |p| {
+        let d = (p - centre).normalize() * r;
+        let s = 1.0 - a * d.z / r;
+        centre + Vec3::new(d.x * s, d.y * s, d.z)
+    }
+}
+
+/// The paper's k_cm = 0 result (§VII-B): the grasp plane leaves c_m for the section with the
+/// largest polygon. (With k_cm = 1, per unit of ρ, the plane stops part of the way to c_m: the
+/// area force pushes up the egg's slope as hard as f_cm pulls back.)
+#[test]
+fn on_an_egg_k_cm_0_takes_the_grasp_to_a_larger_section_away_from_c_m() {
+    let (r, a) = (0.04, 0.5);
+    let centre = Vec3::new(0.0, 0.0, 0.06);
+    let e = ellipsoid(centre, Vec3::repeat(r));
+    let snap = surface(&e, onto_egg(centre, r, a));
+    // the egg's sections: radius r √(1 − u²) (1 − a u) at height z_c + u r, widest where
+    // 2a u² − u − a = 0
+    let u_widest = (1.0 - (1.0 + 8.0 * a * a).sqrt()) / (4.0 * a);
+    let widest = r * (1.0 - u_widest * u_widest).sqrt() * (1.0 - a * u_widest);
+    for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
+        let n = fingers.len();
+        let (held, end) = plan(&snap, &e, &fingers, Gains::default());
+        let off_held = check_grasp("egg, k_cm = 1", &held, end);
+        let free = Gains {
+            k_cm: 0.0,
+            ..Gains::default()
+        };
+        let (g, end) = plan(&snap, &e, &fingers, free);
+        let off_free = check_grasp("egg, k_cm = 0", &g, end);
+        let (area_held, area_free) = (
+            polygon_area(&held.contacts, &held.plane.normal),
+            polygon_area(&g.contacts, &g.plane.normal),
+        );
+        let best = 0.5 * n as f64 * widest * widest * (TAU / n as f64).sin();
+        eprintln!(
+            "egg, {n} fingers: k_cm = 1 plane {:.1} mm from c_m, area {:.2} cm²; k_cm = 0 {:.1} mm, \
+             {:.2} cm² (widest section's polygon {:.2} cm², at z {:.4} m; grasp at z {:.4} m)",
+            off_held * 1e3,
+            area_held * 1e4,
+            off_free * 1e3,
+            area_free * 1e4,
+            best * 1e4,
+            centre.z + u_widest * r,
+            g.plane.centroid.z
+        );
+        assert!(
+            off_free > off_held + 2e-3,
+            "{n} fingers: k_cm = 0 leaves the plane {off_free} m from c_m, k_cm = 1 {off_held} m"
+        );
+        assert!(
+            area_free > area_held,
+            "{n} fingers: k_cm = 0 area {area_free} m², k_cm = 1 {area_held} m²"
+        );
+        assert!(
+            (area_free / best - 1.0).abs() <= 0.01,
+            "{n} fingers: k_cm = 0 area {area_free} m² against the widest section's {best} m²"
+        );
+    }
+}
