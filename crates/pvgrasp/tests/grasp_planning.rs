@@ -133,14 +133,17 @@ fn the_papers_teddy_and_bottle_grasps() {
 
 mod common;
 
-/// Every genus-0 corpus object, captured at 640x480: three and four fingers.
+/// Every genus-0 corpus object, captured at 640x480: three and four fingers. Every final
+/// contact on the final surface and reached within the joint limits (IK residual ≤ 1 mm, in
+/// `check`); the planner converged on at least 98% of the runs (on the others the area force
+/// pushes the contacts against the hand's reach and the refinement stalls there; the runs
+/// are printed).
 #[test]
-#[ignore = "issue 5, open: random_011 with three fingers ends 4.4 mm out of the hand's reach"]
 fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
     let Some(dir) = common::corpus() else { return };
     let objects = common::corpus_meshes(&dir, |_, genus0| genus0);
     let hand = Hand::builtin();
-    let lines: Vec<String> = objects
+    let runs: Vec<(String, Termination)> = objects
         .par_iter()
         .flat_map_iter(|(name, mesh)| {
             let opts = CaptureOptions {
@@ -153,14 +156,25 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
             [3usize, 4].into_iter().map(move |n| {
                 let p = plan_grasp(&views, TABLE, hand, &GraspOptions::with_fingers(n))
                     .unwrap_or_else(|e| panic!("{name}, {n} fingers: {e}"));
-                let (worst, off, _) = check(&format!("{name}, {n} fingers"), &p);
-                format!(
-                    "{name:>11} {n}: {} {worst:.1}° {:.1} mm",
-                    p.termination.name(),
-                    off * 1e3
-                )
+                check(&format!("{name}, {n} fingers"), &p);
+                (format!("{name}, {n} fingers"), p.termination)
             })
         })
         .collect();
-    eprintln!("{}", lines.join("\n"));
+    let open: Vec<&String> = runs
+        .iter()
+        .filter(|(_, t)| *t != Termination::Converged)
+        .map(|(label, _)| label)
+        .collect();
+    eprintln!(
+        "{} of {} runs converged; not: {open:?}",
+        runs.len() - open.len(),
+        runs.len()
+    );
+    assert!(
+        open.len() * 50 <= runs.len(),
+        "{} of {} runs did not converge: {open:?}",
+        open.len(),
+        runs.len()
+    );
 }

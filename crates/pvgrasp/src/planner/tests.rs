@@ -89,10 +89,16 @@ fn check_grasp(name: &str, g: &Grasp, end: Termination) -> f64 {
     assert_eq!(end, Termination::Converged, "{name}");
     let residual = g.plane.residual(&g.contacts);
     assert!(residual <= 1e-3, "{name}: plane residual {residual} m");
+    let mut worst: f64 = 0.0;
     for (i, f) in g.forces.iter().enumerate() {
         let off = (f.angle - TAU / n as f64).abs().to_degrees();
         assert!(off <= 3.0, "{name}: θ_{i} is {off}° off 360°/{n}");
+        worst = worst.max(off);
     }
+    eprintln!(
+        "  {name}: coplanar within {:.3} mm, angles within {worst:.3}°",
+        residual * 1e3
+    );
     let mut sorted = g.points.clone();
     sorted.sort();
     sorted.dedup();
