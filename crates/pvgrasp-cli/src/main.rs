@@ -1,7 +1,7 @@
 //! `pvgrasp`: the command-line interface, a thin layer over the `pvgrasp` library.
 //!
 //! Exit status: 0 success; 1 valid input but no result (the message says why); 2 bad input or
-//! usage. Every failure prints one `error: …` line on stderr, and no output directory is left
+//! usage; 130 interrupted (Ctrl-C). Every failure prints one `error: …` line on stderr, and no output directory is left
 //! half-written (outputs are staged and moved into place at the end).
 
 mod commands;
@@ -27,8 +27,10 @@ enum Command {
     Render(commands::render::Args),
     /// Segment the silhouettes of posed views and write masks and bounding boxes (§III-A).
     Segment(commands::segment::Args),
-    /// Reconstruct the object's surface from posed views (§III-B, §IV).
+    /// Reconstruct the object from posed views and plan the grasp and the fingers' motion.
     Plan(commands::plan::Args),
+    /// Render a mesh's views with the acquisition procedure, then plan (render + plan).
+    Run(commands::run::Args),
     /// Run the paper's experiments on the built-in teddy bear and bottle.
     Demo(commands::demo::Args),
     /// Print the hand (built-in or HAND.toml + URDF) as JSON: fingers, joints, workspaces.
@@ -51,6 +53,7 @@ fn main() -> ExitCode {
         Command::Render(a) => commands::render::run(a),
         Command::Segment(a) => commands::segment::run(a),
         Command::Plan(a) => commands::plan::run(a),
+        Command::Run(a) => commands::run::run(a),
         Command::Demo(a) => commands::demo::run(a),
         Command::Hand(a) => commands::hand::run(a),
     };
@@ -59,7 +62,13 @@ fn main() -> ExitCode {
         Err(e) => {
             let line = format!("{e:#}").replace('\n', " ");
             eprintln!("error: {line}");
-            ExitCode::from(2)
+            if e.downcast_ref::<output::Cancelled>().is_some() {
+                ExitCode::from(130)
+            } else if e.downcast_ref::<output::NoResult>().is_some() {
+                ExitCode::from(1)
+            } else {
+                ExitCode::from(2)
+            }
         }
     }
 }

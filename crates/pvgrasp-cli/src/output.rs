@@ -82,3 +82,44 @@ impl Drop for Staged {
         }
     }
 }
+
+/// An error for valid input that gave no result (exit status 1).
+#[derive(Debug)]
+pub struct NoResult(pub String);
+
+impl std::fmt::Display for NoResult {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for NoResult {}
+
+/// The run was stopped by Ctrl-C (exit status 130).
+#[derive(Debug)]
+pub struct Cancelled;
+
+impl std::fmt::Display for Cancelled {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("interrupted: nothing was written")
+    }
+}
+
+impl std::error::Error for Cancelled {}
+
+/// The flag that Ctrl-C sets (the handler is installed on first use): the pipeline's stages
+/// stop at their next step, and the staged output is removed.
+pub fn cancel_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::AtomicBool;
+    use std::sync::{Arc, OnceLock};
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let set = Arc::clone(&flag);
+        // without a handler (e.g. one is installed already) Ctrl-C ends the process at once,
+        // and the staging folder is left behind, hidden beside the output
+        let _ = ctrlc::set_handler(move || set.store(true, std::sync::atomic::Ordering::SeqCst));
+        flag
+    })
+    .clone()
+}

@@ -98,7 +98,7 @@ fn main() {
                 off * 1e3,
                 g.ik_residual * 1e3,
                 g.max_tangential * 1e3,
-                p.planning_ms
+                p.times.planning
             )
         })
         .collect();

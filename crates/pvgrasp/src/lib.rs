@@ -41,6 +41,7 @@ pub mod render;
 pub mod rng;
 pub mod silhouette;
 pub mod stations;
+pub mod trajectory;
 pub mod views;
 pub mod visual_hull;
 

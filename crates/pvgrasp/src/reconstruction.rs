@@ -13,9 +13,12 @@ use crate::visual_hull::VisualHull;
 use crate::Vec3;
 use std::time::Instant;
 
-/// Parameters of the reconstruction.
-#[derive(Clone, Debug, PartialEq)]
+/// Parameters of the reconstruction. (As a configuration table, without `membrane`: that is
+/// a table of its own.)
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct ReconstructionOptions {
+    #[serde(skip)]
     pub membrane: MembraneParams,
     /// How much the preshape ellipsoid is enlarged beyond the farthest vertex of P (fraction).
     pub ellipsoid_margin: f64,
@@ -51,8 +54,8 @@ pub struct Reconstruction {
 pub trait Observer {
     /// Called once, with the preshape and the membrane on its ellipsoid, before the first step.
     fn start(&mut self, preshape: &Preshape, membrane: &Membrane);
-    /// Called after every membrane step.
-    fn step(&mut self, membrane: &Membrane);
+    /// Called after every membrane step; false stops the membrane there (a cancelled run).
+    fn step(&mut self, membrane: &Membrane) -> bool;
 }
 
 /// An [`Observer`] that only watches the steps.
@@ -60,8 +63,9 @@ struct Steps<F>(F);
 
 impl<F: FnMut(&Membrane)> Observer for Steps<F> {
     fn start(&mut self, _: &Preshape, _: &Membrane) {}
-    fn step(&mut self, membrane: &Membrane) {
-        (self.0)(membrane)
+    fn step(&mut self, membrane: &Membrane) -> bool {
+        (self.0)(membrane);
+        true
     }
 }
 
@@ -91,7 +95,7 @@ pub fn reconstruct_observed(
     let t2 = Instant::now();
     let mut membrane = Membrane::on_ellipsoid(&pre.ellipsoid, opts.membrane.clone());
     observer.start(&pre, &membrane);
-    let outcome = membrane.run(&hull, |m| observer.step(m));
+    let outcome = membrane.run_while(&hull, |m| observer.step(m));
     let t3 = Instant::now();
     let surface = membrane.mesh();
     let (volume, center_of_mass) =

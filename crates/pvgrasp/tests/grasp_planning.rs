@@ -7,7 +7,7 @@ use pvgrasp::capture::{capture, CaptureOptions};
 use pvgrasp::grasp::{plan_grasp, GraspOptions, GraspPlan};
 use pvgrasp::hand::Hand;
 use pvgrasp::mesh::builtin;
-use pvgrasp::planner::Termination;
+use pvgrasp::planner::{PlannerParams, Termination};
 use rayon::prelude::*;
 use std::f64::consts::TAU;
 
@@ -52,6 +52,7 @@ fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
             );
         }
     }
+    let (miss, departure) = check_trajectory(label, p, &solid);
     let worst = g
         .forces
         .iter()
@@ -60,21 +61,12 @@ fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
     let off = (g.center_of_mass - g.plane.centroid)
         .dot(&g.plane.normal)
         .abs();
-    let c = g.plane.project(&g.center_of_mass);
-    let area: f64 = (0..g.contacts.len())
-        .map(|i| {
-            let j = (i + 1) % g.contacts.len();
-            (g.plane.project(&g.contacts[i]) - c)
-                .cross(&(g.plane.project(&g.contacts[j]) - c))
-                .dot(&g.plane.normal)
-                .abs()
-                / 2.0
-        })
-        .sum();
+    let area = g.polygon_area();
     eprintln!(
         "{label}: {} after {} steps (+{} refined), angles off by ≤ {worst:.2}°, plane {:.2} mm \
          from c_m (at z {:.1} mm, c_m at {:.1} mm), area {:.2} cm², IK residual {:.3} mm, \
-         planning {:.1} ms",
+         planning {:.1} ms; closed hand off its contacts by {:.2} mm, settled approach off δ_f \
+         by {:.2} mm",
         p.termination.name(),
         p.iterations,
         p.refined_steps,
@@ -83,9 +75,52 @@ fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
         g.center_of_mass.z * 1e3,
         area * 1e4,
         g.ik_residual * 1e3,
-        p.planning_ms
+        p.times.planning,
+        miss * 1e3,
+        departure * 1e3
     );
     (worst, off, area)
+}
+
+/// The trajectory (§VI): it ends on the contacts, every sample within the joint limits.
+/// Returns the two measures issue 6 leaves open (printed, not asserted): the closed hand's
+/// largest miss of a contact (m; its fingertip sphere on the contact), and the settled approach
+/// samples' largest departure from δ_f off the final surface (m) — those from 10 via points
+/// after the planner reaches the surface at rest (the low-pass filter settled) to the closing.
+fn check_trajectory(label: &str, p: &GraspPlan, solid: &pvgrasp::mesh::Solid) -> (f64, f64) {
+    let hand = Hand::builtin();
+    let t = &p.trajectory;
+    let last = t.samples.last().unwrap();
+    let g = &p.grasp;
+    let mut miss: f64 = 0.0;
+    for (i, &f) in t.fingers.iter().enumerate() {
+        assert!((last.points[i] - g.contacts[i]).norm() < 1e-9, "{label}");
+        assert_eq!(last.offset, 0.0, "{label}");
+        let tip = hand.fingertip_in_world(&last.palm, f, &last.joints[i]);
+        let want = g.contacts[i] + g.normals[i] * hand.fingertip_radius;
+        miss = miss.max((tip - want).norm());
+    }
+    let rest = p.reconstruction.outcome.steps;
+    let first_rest = p
+        .history
+        .iter()
+        .position(|h| h.membrane_step == rest)
+        .unwrap()
+        + 1;
+    let delta = PlannerParams::default().safety_distance;
+    let mut departure: f64 = 0.0;
+    for s in &t.samples {
+        for (i, &f) in t.fingers.iter().enumerate() {
+            for (q, a) in s.joints[i].iter().zip(&hand.fingers[f].chain.actuated) {
+                assert!(*q >= a.lower - 1e-9 && *q <= a.upper + 1e-9, "{label}");
+            }
+            if s.t < t.closing_start && s.via >= first_rest + 10 {
+                let d = solid.distance_to_surface(&s.points[i]);
+                departure = departure.max((d - delta).abs());
+            }
+        }
+    }
+    (miss, departure)
 }
 
 #[test]

@@ -1,9 +1,10 @@
-//! `pvgrasp demo`: the paper's experiments on the built-in objects, as far as pvgrasp goes.
+//! `pvgrasp demo`: the paper's experiments on the built-in objects (§VII-B).
 //!
-//! This version covers the first two stages of the pipeline (§III, §IV): for the teddy bear and
-//! the little bottle it runs the acquisition procedure on rendered views, writes them, segments
-//! the silhouettes from the images alone (comparing them with the exact masks) and reconstructs
-//! the surface with the membrane (comparing its volume with the true mesh's).
+//! For the teddy bear (three fingers) and the little bottle (four): the acquisition procedure
+//! on rendered views, the silhouettes segmented from the images alone (against the exact
+//! masks), then, with k_cm = 1 and k_cm = 0, the reconstruction and the grasp in parallel mode
+//! and in serial mode, with their timings; each case's grasp.json, surface.ply and
+//! trajectory.csv under the output folder.
 
 use super::plan::{grasp_blocks, plan_views};
 use super::render::CaptureArgs;
@@ -13,11 +14,12 @@ use crate::output::Staged;
 use anyhow::{Context, Result};
 use clap::Parser;
 use pvgrasp::capture::capture;
-use pvgrasp::grasp::GraspOptions;
+use pvgrasp::grasp::{GraspOptions, Mode};
 use pvgrasp::hand::Hand;
 use pvgrasp::mesh::{builtin, measure, write_ply};
 use pvgrasp::silhouette::iou;
 use pvgrasp::views::{self, LoadOptions};
+use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -37,10 +39,8 @@ struct Defaults {
 pub fn run(args: Args) -> Result<()> {
     let opts = Defaults::parse_from(["demo"]).capture.options()?;
     let staged = Staged::new(&args.out)?;
-    println!("pvgrasp demo: acquisition, silhouettes (§III), reconstruction (§IV) and the local grasp (§V)");
-    println!(
-        "on the paper's objects: three fingers on the teddy bear, four on the bottle, k_cm = 1"
-    );
+    println!("pvgrasp demo: the paper's experiments (§VII-B) on its objects, three fingers on the");
+    println!("teddy bear and four on the little bottle, k_cm = 1 and 0, parallel and serial");
     println!(
         "{} views of {}x{} px, stations {}",
         opts.layout.stations().len(),
@@ -49,9 +49,9 @@ pub fn run(args: Args) -> Result<()> {
         opts.layout
     );
     println!();
-    println!("| object | P (m) | r (m) | render (s) | segment (ms) | IoU min | IoU mean | membrane steps | volume / true | fingers | planner steps | angles (°) | plane to c_m (mm) | reconstruction + planning (ms) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let hand = Hand::builtin();
+    let mut views_rows = Vec::new();
+    let mut grasp_rows = Vec::new();
     for (name, fingers) in [("teddy", 3), ("bottle", 4)] {
         let mesh = builtin::by_name(name).expect("built-in");
         let dir = staged.path().join(name);
@@ -72,56 +72,93 @@ pub fn run(args: Args) -> Result<()> {
             .collect();
         let min = ious.iter().cloned().fold(1.0, f64::min);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
-        let t2 = Instant::now();
-        let grasp_opts = GraspOptions::with_fingers(fingers);
-        let plan = plan_views(&views, sils, &hand, &grasp_opts)
-            .with_context(|| format!("{name}: reconstruction and planning"))?;
-        let rec_ms = t2.elapsed().as_secs_f64() * 1e3;
-        let rec = &plan.reconstruction;
-        write_ply(&rec.surface, &dir.join("surface.ply"))
-            .with_context(|| format!("{name}: cannot write surface.ply"))?;
-        write_json(
-            &dir.join("grasp.json"),
-            &grasp_blocks(&plan, &hand, &grasp_opts),
-        )?;
-        let g = &plan.grasp;
-        let angles: Vec<String> = g
-            .forces
-            .iter()
-            .map(|f| format!("{:.1}", f.angle.to_degrees()))
-            .collect();
-        let off = (g.center_of_mass - g.plane.centroid)
-            .dot(&g.plane.normal)
-            .abs();
         let (true_volume, _) = measure::volume_centroid(&mesh, 400);
         let p = cap.acquisition.centre;
-        println!(
-            "| {name} | [{:.4}, {:.4}, {:.4}] | {:.3} | {render_s:.2} | {seg_ms:.0} | {min:.4} | {mean:.4} | {} | {:.3} | {fingers} | {} ({}) | {} | {:.1} | {rec_ms:.0} |",
+        let mut volume = 0.0;
+        let mut steps = 0;
+        for k_cm in [1.0, 0.0] {
+            let mut grasp_opts = GraspOptions::with_fingers(fingers);
+            grasp_opts.planner.gains.k_cm = k_cm;
+            let serial = plan_views(
+                &views,
+                sils.clone(),
+                &hand,
+                &GraspOptions {
+                    mode: Mode::Serial,
+                    ..grasp_opts.clone()
+                },
+            )
+            .with_context(|| format!("{name}: serial planning"))?;
+            let plan = plan_views(&views, sils.clone(), &hand, &grasp_opts)
+                .with_context(|| format!("{name}: reconstruction and planning"))?;
+            let case = dir.join(format!("k_cm-{k_cm}"));
+            std::fs::create_dir_all(&case)
+                .with_context(|| format!("{}: cannot create", case.display()))?;
+            let rec = &plan.reconstruction;
+            (volume, steps) = (rec.volume, rec.outcome.steps);
+            write_ply(&rec.surface, &case.join("surface.ply"))
+                .with_context(|| format!("{name}: cannot write surface.ply"))?;
+            let mut grasp = json!({"version": 1, "mode": "parallel"});
+            for (k, v) in grasp_blocks(&plan, &hand, &grasp_opts)
+                .as_object()
+                .expect("an object")
+            {
+                grasp[k] = v.clone();
+            }
+            write_json(&case.join("grasp.json"), &grasp)?;
+            std::fs::write(case.join("trajectory.csv"), plan.trajectory.to_csv())
+                .with_context(|| format!("{name}: cannot write trajectory.csv"))?;
+            let g = &plan.grasp;
+            let angles: Vec<String> = g
+                .forces
+                .iter()
+                .map(|f| format!("{:.1}", f.angle.to_degrees()))
+                .collect();
+            let off = (g.center_of_mass - g.plane.centroid)
+                .dot(&g.plane.normal)
+                .abs();
+            let area = g.polygon_area();
+            let t = &plan.times;
+            grasp_rows.push(format!(
+                "| {name} | {fingers} | {k_cm} | {} ({}) | {} | {:.1} | {:.2} | {:.1} | {:.1} | {:.2} | {:.1} | {:.1} |",
+                plan.iterations,
+                plan.termination.name(),
+                angles.join(" / "),
+                off * 1e3,
+                area * 1e4,
+                t.wall,
+                t.sum(),
+                t.wall / t.sum().max(1e-9),
+                serial.times.wall,
+                plan.trajectory.samples.last().map_or(0.0, |s| s.t),
+            ));
+        }
+        views_rows.push(format!(
+            "| {name} | [{:.4}, {:.4}, {:.4}] | {:.3} | {render_s:.2} | {seg_ms:.0} | {min:.4} | {mean:.4} | {steps} | {:.3} |",
             p.x,
             p.y,
             p.z,
             cap.acquisition.radius,
-            rec.outcome.steps,
-            rec.volume / true_volume,
-            plan.iterations,
-            plan.termination.name(),
-            angles.join(" / "),
-            off * 1e3,
-        );
+            volume / true_volume,
+        ));
     }
     staged.commit()?;
+    println!("| object | P (m) | r (m) | render (s) | segment (ms) | IoU min | IoU mean | membrane steps | volume / true |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("{}", views_rows.join("\n"));
     println!();
+    println!("| object | fingers | k_cm | planner steps | angles (°) | plane to c_m (mm) | area (cm²) | parallel wall (ms) | stages' sum (ms) | wall / sum | serial wall (ms) | motion (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("{}", grasp_rows.join("\n"));
+    println!();
+    println!("Wrote each object's views, segmented silhouettes, and per k_cm its surface.ply,");
     println!(
-        "Wrote the views (transforms.json, images/, masks/), the segmented silhouettes (masks/,"
+        "grasp.json and trajectory.csv under {}.",
+        args.out.display()
     );
-    println!(
-        "boxes.json), the reconstructed surface (surface.ply) and the grasp (grasp.json) of each"
-    );
-    println!("object under {}.", args.out.display());
     println!("Volume / true > 1: the membrane wraps the visual hull, which bridges concavities.");
-    println!(
-        "Not yet implemented: the parallel pipeline and trajectories (§VI), grasp quality and"
-    );
-    println!("the comparison of §VII-C; the demo grows with them.");
+    println!("Parallel wall: from the silhouettes to the trajectory, with the stages overlapping;");
+    println!("stages' sum: the same stages' own times one after another.");
+    println!("Not yet implemented: grasp quality and the comparison of §VII-C (Table I).");
     Ok(())
 }

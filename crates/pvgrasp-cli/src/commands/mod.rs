@@ -1,10 +1,12 @@
 //! One module per subcommand: argument definitions and the call into the library.
 
+pub mod config;
 pub mod demo;
 pub mod hand;
 pub mod options;
 pub mod plan;
 pub mod render;
+pub mod run;
 pub mod segment;
 
 use anyhow::{anyhow, Context, Result};

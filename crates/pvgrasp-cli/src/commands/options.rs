@@ -1,13 +1,13 @@
 //! Options shared by the commands that reconstruct and plan: the membrane's integrator and
-//! attraction, the hand's fingers and the planner's gains (flags, or `--config FILE.toml`).
+//! attraction, the hand's fingers, k_cm and the mode (flags over `--config FILE.toml`).
 
-use anyhow::{bail, Context, Result};
-use pvgrasp::grasp::GraspOptions;
-use pvgrasp::hand::Hand;
+use super::config::Config;
+use anyhow::{bail, Result};
+use pvgrasp::grasp::{GraspOptions, Mode};
+use pvgrasp::hand::{Hand, PreshapeOptions};
 use pvgrasp::membrane::Integrator;
-use pvgrasp::planner::Gains;
+use pvgrasp::planner::PlannerParams;
 use pvgrasp::reconstruction::ReconstructionOptions;
-use serde::Deserialize;
 use std::path::PathBuf;
 
 /// How the membrane evolves (§IV).
@@ -19,16 +19,16 @@ pub enum MembraneIntegrator {
     Euler,
 }
 
-/// The reconstruction's options.
+/// The reconstruction's options (over `--config`).
 #[derive(clap::Args, Clone, Debug)]
 pub struct ReconstructionArgs {
-    /// How the membrane evolves.
-    #[arg(long, value_enum, default_value = "relaxation")]
-    pub membrane: MembraneIntegrator,
+    /// How the membrane evolves [default: relaxation].
+    #[arg(long, value_enum)]
+    pub membrane: Option<MembraneIntegrator>,
     /// Beyond the paper: pull the membrane into the concavities of the visual hull with this
-    /// force (N, e.g. 0.01; relaxation only). 0 is the paper's membrane.
-    #[arg(long, default_value_t = 0.0, value_parser = non_negative)]
-    pub attraction: f64,
+    /// force (N, e.g. 0.01; relaxation only). 0 is the paper's membrane [default: 0].
+    #[arg(long, value_parser = non_negative)]
+    pub attraction: Option<f64>,
 }
 
 fn non_negative(s: &str) -> Result<f64, String> {
@@ -39,82 +39,98 @@ fn non_negative(s: &str) -> Result<f64, String> {
 }
 
 impl ReconstructionArgs {
-    pub fn options(&self) -> ReconstructionOptions {
-        let mut opts = ReconstructionOptions::default();
-        opts.membrane.integrator = match self.membrane {
-            MembraneIntegrator::Relaxation => Integrator::Relaxation,
-            MembraneIntegrator::Euler => Integrator::Euler,
-        };
-        opts.membrane.attraction = self.attraction;
-        opts
+    /// The flags over `config`.
+    pub fn apply(&self, config: &mut Config) {
+        if let Some(m) = self.membrane {
+            config.membrane.integrator = match m {
+                MembraneIntegrator::Relaxation => Integrator::Relaxation,
+                MembraneIntegrator::Euler => Integrator::Euler,
+            };
+        }
+        if let Some(a) = self.attraction {
+            config.membrane.attraction = a;
+        }
     }
 }
 
-/// The grasp planner's options.
+/// How the stages run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Reconstruction and planning side by side on two threads (the paper's method).
+    Parallel,
+    /// Reconstruct to equilibrium, then plan (the paper's "classical serial approach").
+    Serial,
+}
+
+/// The grasp planner's options (over `--config`).
 #[derive(clap::Args, Clone, Debug)]
 pub struct PlanningArgs {
-    /// How many fingers grasp (the hand's first N, unless --finger-set names them).
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=6))]
-    pub fingers: u8,
+    /// How many fingers grasp (the hand's first N, unless --finger-set names them) [default: 3].
+    #[arg(long, value_parser = clap::value_parser!(u8).range(2..=6))]
+    pub fingers: Option<u8>,
     /// The fingers that grasp, by name or index, in order round the approach (e.g. f0,f1,f2).
     #[arg(long, value_delimiter = ',')]
     pub finger_set: Option<Vec<String>>,
     /// k_cm, the pull of the grasp plane toward the centre of mass (§V-B; 0 lets it go).
     #[arg(long, value_parser = non_negative)]
     pub k_cm: Option<f64>,
-    /// A TOML file with a [gains] table (k_plane, k_equilateral, k_area, k_cm, k_orientation,
-    /// epsilon_f) and optionally `fingers = [...]`; flags override it.
+    /// Parallel (default) or serial.
+    #[arg(long, value_enum)]
+    pub mode: Option<ModeArg>,
+    /// A TOML file with any of the pipeline's parameters (see `--print-config`); flags
+    /// override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
 }
 
-/// `--config FILE.toml`.
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct ConfigFile {
-    #[serde(default)]
-    gains: Option<Gains>,
-    fingers: Option<Vec<String>>,
-}
-
 impl PlanningArgs {
-    /// The grasp options for `hand`, with `reconstruction`.
-    pub fn options(
-        &self,
-        hand: &Hand,
-        reconstruction: ReconstructionOptions,
-    ) -> Result<GraspOptions> {
-        let config: ConfigFile = match &self.config {
-            Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("{}: cannot read", path.display()))?;
-                toml::from_str(&text).map_err(|e| {
-                    anyhow::anyhow!("{}: {}", path.display(), e.message().replace('\n', " "))
-                })?
-            }
-            None => ConfigFile::default(),
+    /// The configuration: the defaults, `--config` over them, the flags over that.
+    pub fn config(&self, reconstruction: &ReconstructionArgs) -> Result<Config> {
+        let mut config = match &self.config {
+            Some(path) => Config::load(path)?,
+            None => Config::default(),
         };
-        let mut opts = GraspOptions::with_fingers(self.fingers as usize);
-        opts.reconstruction = reconstruction;
-        if let Some(g) = config.gains {
-            opts.planner.gains = g;
-        }
+        reconstruction.apply(&mut config);
         if let Some(k) = self.k_cm {
-            opts.planner.gains.k_cm = k;
+            config.gains.k_cm = k;
         }
-        let g = &opts.planner.gains;
-        let all = [
-            g.k_plane,
-            g.k_equilateral,
-            g.k_area,
-            g.k_cm,
-            g.k_orientation,
-            g.epsilon_f,
-        ];
-        if all.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            bail!("the planner's gains must be finite and ≥ 0 (got {g:?})");
+        if let Some(m) = self.mode {
+            config.mode = match m {
+                ModeArg::Parallel => Mode::Parallel,
+                ModeArg::Serial => Mode::Serial,
+            };
         }
-        if let Some(names) = self.finger_set.as_ref().or(config.fingers.as_ref()) {
+        if let Some(names) = &self.finger_set {
+            config.fingers = Some(names.clone());
+        }
+        if let Some(n) = self.fingers {
+            if self.finger_set.is_none() {
+                config.fingers = Some((0..n).map(|k| k.to_string()).collect());
+            }
+        }
+        config.check()?;
+        Ok(config)
+    }
+
+    /// The grasp options for `hand` from the configuration.
+    pub fn options(&self, hand: &Hand, config: &Config) -> Result<GraspOptions> {
+        let mut opts = GraspOptions::with_fingers(3);
+        opts.mode = config.mode;
+        opts.reconstruction = ReconstructionOptions {
+            membrane: config.membrane.clone(),
+            ..config.reconstruction.clone()
+        };
+        opts.planner = PlannerParams {
+            gains: config.gains.clone(),
+            barrier: config.barrier.clone(),
+            ..config.planner.clone()
+        };
+        opts.preshape = PreshapeOptions {
+            safety_distance: config.planner.safety_distance,
+            ..config.preshape.clone()
+        };
+        opts.trajectory = config.trajectory.clone();
+        if let Some(names) = &config.fingers {
             opts.fingers = names
                 .iter()
                 .map(|n| finger_index(hand, n))
@@ -126,6 +142,15 @@ impl PlanningArgs {
                 opts.fingers.len(),
                 hand.name,
                 hand.fingers.len()
+            );
+        }
+        let mut unique = opts.fingers.clone();
+        unique.sort();
+        unique.dedup();
+        if unique.len() != opts.fingers.len() || opts.fingers.len() < 2 {
+            bail!(
+                "fingers: name at least two, each once (got {:?})",
+                config.fingers
             );
         }
         Ok(opts)

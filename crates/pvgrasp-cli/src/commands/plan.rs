@@ -1,17 +1,19 @@
 //! `pvgrasp plan VIEWS --out DIR`: reconstruct the object from posed views and plan the
-//! hand's grasp while the surface forms (§II–§V).
+//! hand's grasp and motion while the surface forms (§II–§VI).
 //!
-//! Writes `surface.ply` and `grasp.json` with the `object`, `contacts`, `hand`,
-//! `reconstruction`, `planner` and `timing_ms` blocks of INTERFACE.md; trajectories and the
-//! quality block follow with those stages.
+//! Writes `surface.ply`, `trajectory.csv` and `grasp.json` (the `object`, `contacts`, `hand`,
+//! `reconstruction`, `planner`, `timing_ms` and `trajectory` entries of INTERFACE.md, and
+//! `motion`, `parallel` and `warnings`); with `--dump-stages` also `stages/` (the preshapes,
+//! every `--dump-every`-th membrane snapshot as PLY, the planner's grasp sequence).
 
+use super::config::Config;
 use super::hand::HandArgs;
 use super::options::{PlanningArgs, ReconstructionArgs};
 use super::segment::{silhouettes, ViewsArgs};
 use super::write_json;
-use crate::output::Staged;
+use crate::output::{NoResult, Staged};
 use anyhow::{Context, Result};
-use pvgrasp::grasp::{plan_grasp, GraspOptions, GraspPlan};
+use pvgrasp::grasp::{plan_grasp, GraspError, GraspOptions, GraspPlan, Mode};
 use pvgrasp::hand::Hand;
 use pvgrasp::membrane::Integrator;
 use pvgrasp::mesh::write_ply;
@@ -19,22 +21,61 @@ use pvgrasp::planner::Termination;
 use pvgrasp::silhouette::Silhouette;
 use pvgrasp::views::Views;
 use serde_json::{json, Value};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// A transforms.json, or the folder holding one.
+    #[arg(required_unless_present = "print_config")]
+    pub views: Option<PathBuf>,
+    /// Use each frame's mask_path as the silhouette instead of segmenting the image.
+    #[arg(long)]
+    pub use_masks: bool,
     #[command(flatten)]
-    pub input: ViewsArgs,
+    pub pipeline: PipelineArgs,
+}
+
+/// The options of `plan` and `run` past the input: reconstruction, hand, planner, outputs.
+#[derive(clap::Args)]
+pub struct PipelineArgs {
     #[command(flatten)]
     pub reconstruction: ReconstructionArgs,
     #[command(flatten)]
     pub hand: HandArgs,
     #[command(flatten)]
     pub planning: PlanningArgs,
-    /// Output folder: grasp.json, surface.ply.
+    #[command(flatten)]
+    pub outputs: OutputArgs,
+}
+
+impl PipelineArgs {
+    /// The effective configuration; printed, and `None`, with `--print-config`.
+    pub fn config(&self) -> Result<Option<Config>> {
+        let config = self.planning.config(&self.reconstruction)?;
+        if self.outputs.print_config {
+            print!("{}", config.to_toml());
+            return Ok(None);
+        }
+        Ok(Some(config))
+    }
+}
+
+/// Where `plan` and `run` write, and what besides the results.
+#[derive(clap::Args)]
+pub struct OutputArgs {
+    /// Output folder: grasp.json, surface.ply, trajectory.csv.
+    #[arg(long, required_unless_present = "print_config")]
+    pub out: Option<PathBuf>,
+    /// Also write stages/: the preshapes, membrane snapshots and the planner's grasps.
     #[arg(long)]
-    pub out: PathBuf,
+    pub dump_stages: bool,
+    /// With --dump-stages, keep every N-th membrane snapshot.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..))]
+    pub dump_every: u32,
+    /// Print the effective configuration (defaults, --config, flags) as TOML and stop.
+    #[arg(long)]
+    pub print_config: bool,
 }
 
 /// Reconstructs the object of `views` from their silhouettes `sils` (frame order) and plans
@@ -51,8 +92,16 @@ pub fn plan_views(
         .map(|f| f.spec.camera)
         .zip(sils)
         .collect();
-    plan_grasp(&posed, views.table_plane, hand, opts)
-        .with_context(|| format!("{}", views.source.display()))
+    plan_grasp(&posed, views.table_plane, hand, opts).map_err(|e| {
+        let message = format!("{}: {e}", views.source.display());
+        match e {
+            GraspError::Cancelled => anyhow::Error::new(crate::output::Cancelled),
+            // views that bound no object: bad input (exit 2)
+            GraspError::Preshape(_) => anyhow::anyhow!(message),
+            // a valid object the hand cannot grasp: no result (exit 1)
+            GraspError::HandPreshape(_) => anyhow::Error::new(NoResult(message)),
+        }
+    })
 }
 
 /// The `object`, `contacts`, `hand`, `reconstruction` and `planner` blocks of grasp.json.
@@ -69,20 +118,28 @@ pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value
             json!({"finger": hand.fingers[f].name, "position": v(&g.contacts[i]), "normal": v(&g.normals[i])})
         })
         .collect();
+    // the closed hand: the trajectory's last sample (fingertips on the contacts); the idle
+    // fingers where the planner parked them
+    let closed = plan.trajectory.samples.last();
+    let palm = closed.map_or(g.palm, |s| s.palm);
     let mut joints = serde_json::Map::new();
     for (f, finger) in hand.fingers.iter().enumerate() {
-        for (a, q) in finger.chain.actuated.iter().zip(g.joints[f].iter()) {
+        let q = match (closed, plan.trajectory.fingers.iter().position(|&k| k == f)) {
+            (Some(s), Some(i)) => &s.joints[i],
+            _ => &g.joints[f],
+        };
+        for (a, q) in finger.chain.actuated.iter().zip(q.iter()) {
             joints.insert(a.name.clone(), json!(q));
         }
     }
-    let r = g.palm.rotation;
+    let r = palm.rotation;
     let gains = &opts.planner.gains;
     json!({
         "object": {"center_of_mass": v(&rec.center_of_mass), "max_radius": rec.max_radius, "volume": rec.volume},
         "contacts": contacts,
         "hand": {
             "name": hand.name,
-            "palm_pose": {"position": v(&g.palm.translation.vector), "rotation_xyzw": [r.i, r.j, r.k, r.w]},
+            "palm_pose": {"position": v(&palm.translation.vector), "rotation_xyzw": [r.i, r.j, r.k, r.w]},
             "joints": joints,
         },
         "reconstruction": {
@@ -111,52 +168,173 @@ pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value
                       "k_orientation": gains.k_orientation, "epsilon_f": gains.epsilon_f},
             "safety_distance": opts.planner.safety_distance,
         },
+        "trajectory": "trajectory.csv",
+        "motion": {
+            "duration_s": plan.trajectory.samples.last().map_or(0.0, |s| s.t),
+            "closing_start_s": plan.trajectory.closing_start,
+            "step_time_s": plan.trajectory.step_time,
+            "samples": plan.trajectory.samples.len(),
+            "via_points": plan.history.len(),
+            "max_ik_residual": plan.trajectory.max_ik_residual,
+        },
     })
 }
 
 pub fn run(args: Args) -> Result<()> {
+    let Some(config) = args.pipeline.config()? else {
+        return Ok(());
+    };
+    let p = &args.pipeline;
+    let input = ViewsArgs {
+        views: args.views.clone().expect("clap requires VIEWS"),
+        use_masks: args.use_masks,
+    };
     let t0 = Instant::now();
-    let views = args.input.load()?;
-    let hand = args.hand.load()?;
-    let opts = args
-        .planning
-        .options(&hand, args.reconstruction.options())?;
-    let t1 = Instant::now();
-    let sils = silhouettes(&views, args.input.use_masks)?;
-    let t2 = Instant::now();
-    let plan = plan_views(&views, sils, &hand, &opts)?;
-    let staged = Staged::new(&args.out)?;
-    let rec = &plan.reconstruction;
-    let ply = staged.path().join("surface.ply");
-    write_ply(&rec.surface, &ply).with_context(|| format!("{}: cannot write", ply.display()))?;
-    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
-    let [pre_ms, hull_ms, _] = rec.timing_ms;
-    // one planner step per membrane step on one thread: the parallel pipeline's rule, not yet its
-    // threads (issue 6)
-    let mut grasp = json!({"version": 1, "mode": "interleaved"});
-    let blocks = grasp_blocks(&plan, &hand, &opts);
-    for (k, value) in blocks.as_object().expect("an object") {
-        grasp[k] = value.clone();
-    }
-    grasp["timing_ms"] = json!({
-        "load": ms(t1 - t0),
-        "silhouettes": ms(t2 - t1),
-        "preshape": pre_ms,
-        "visual_hull": hull_ms,
-        "reconstruction": plan.membrane_ms,
-        "planning": plan.planning_ms,
-        "total": ms(t0.elapsed()),
-    });
-    write_json(&staged.path().join("grasp.json"), &grasp)?;
+    let views = input.load()?;
+    let hand = p.hand.load()?;
+    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let out = p.outputs.out.as_ref().expect("clap requires --out");
+    let staged = Staged::new(out)?;
+    let planned = Planned {
+        hand: &hand,
+        planning: &p.planning,
+        config: &config,
+        outputs: &p.outputs,
+    };
+    let summary = planned.write(&views, staged.path(), load_ms, t0)?;
     staged.commit()?;
-    crate::output::status(format_args!(
-        "reconstructed {} points in {} steps; {} fingers planned in {} steps ({}) into {}",
+    crate::output::status(format_args!("{summary} into {}", out.display()));
+    Ok(())
+}
+
+/// What `plan` and `run` plan with and write.
+pub struct Planned<'a> {
+    pub hand: &'a Hand,
+    pub planning: &'a PlanningArgs,
+    pub config: &'a Config,
+    pub outputs: &'a OutputArgs,
+}
+
+impl Planned<'_> {
+    /// Plans on `views` (loaded in `load_ms`, from `t0`) and writes every output into `dir`
+    /// (see the module documentation); returns a one-line summary.
+    pub fn write(&self, views: &Views, dir: &Path, load_ms: f64, t0: Instant) -> Result<String> {
+        let (hand, outputs) = (self.hand, self.outputs);
+        let mut opts = self.planning.options(hand, self.config)?;
+        if outputs.dump_stages {
+            opts.keep_snapshots = outputs.dump_every as usize;
+        }
+        opts.cancel = Some(crate::output::cancel_flag());
+        let t1 = Instant::now();
+        let sils = silhouettes(views, views.frames.iter().all(|f| f.mask.is_some()))?;
+        let silhouettes_ms = t1.elapsed().as_secs_f64() * 1e3;
+        let warnings = genus_warnings(&sils);
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+        let plan = plan_views(views, sils, hand, &opts)?;
+        let t2 = Instant::now();
+        let rec = &plan.reconstruction;
+        let ply = dir.join("surface.ply");
+        write_ply(&rec.surface, &ply)
+            .with_context(|| format!("{}: cannot write", ply.display()))?;
+        let csv = dir.join("trajectory.csv");
+        std::fs::write(&csv, plan.trajectory.to_csv())
+            .with_context(|| format!("{}: cannot write", csv.display()))?;
+        if outputs.dump_stages {
+            dump_stages(&plan, dir)?;
+        }
+        let mut grasp = json!({"version": 1, "mode": plan.mode.name()});
+        let blocks = grasp_blocks(&plan, hand, &opts);
+        for (k, value) in blocks.as_object().expect("an object") {
+            grasp[k] = value.clone();
+        }
+        let t = &plan.times;
+        grasp["timing_ms"] = json!({
+            "load": load_ms,
+            "silhouettes": silhouettes_ms,
+            "preshape": t.preshape,
+            "visual_hull": t.hull,
+            "membrane": t.membrane,
+            "reconstruction": t.hull + t.membrane,
+            "hand_preshape": t.hand_preshape,
+            "planning": t.planning,
+            "trajectory": t.trajectory,
+            "pipeline_wall": t.wall,
+            "write": t2.elapsed().as_secs_f64() * 1e3,
+            "total": t0.elapsed().as_secs_f64() * 1e3,
+        });
+        if plan.mode == Mode::Parallel {
+            grasp["parallel"] = json!({
+                "wall_ms": t.wall,
+                "stages_sum_ms": t.sum(),
+                "ratio": t.wall / t.sum().max(1e-9),
+                "rule": "one planner step per published membrane snapshot; buffer of 4",
+            });
+        }
+        grasp["warnings"] = json!(warnings);
+        write_json(&dir.join("grasp.json"), &grasp)?;
+        Ok(format!(
+        "reconstructed {} points in {} steps; {} fingers planned in {} steps ({}), {:.1} s of motion,",
         rec.membrane.len(),
         rec.outcome.steps,
         plan.hand_preshape.fingers.len(),
         plan.iterations,
         plan.termination.name(),
-        args.out.display()
-    ));
-    Ok(())
+        plan.trajectory.samples.last().map_or(0.0, |s| s.t),
+    ))
+    }
+}
+
+/// Warnings for silhouettes with holes: the object is likely not genus 0.
+fn genus_warnings(sils: &[Silhouette]) -> Vec<String> {
+    let holed: Vec<String> = sils
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.holes(0.005) > 0)
+        .map(|(k, _)| k.to_string())
+        .collect();
+    if holed.is_empty() {
+        return Vec::new();
+    }
+    vec![format!(
+        "the silhouettes of views {} have holes: the object is likely not genus 0 (a handle or \
+         a hole through it), which the membrane cannot follow; the grasp is planned on its \
+         wrapped surface",
+        holed.join(", ")
+    )]
+}
+
+/// `stages/`: preshape.json, membrane_NNNNN.ply, grasps.json.
+fn dump_stages(plan: &GraspPlan, dir: &Path) -> Result<()> {
+    let stages = dir.join("stages");
+    std::fs::create_dir_all(&stages)
+        .with_context(|| format!("{}: cannot create", stages.display()))?;
+    let v = |p: &pvgrasp::Vec3| json!([p.x, p.y, p.z]);
+    let e = &plan.reconstruction.preshape.ellipsoid;
+    let hp = &plan.hand_preshape;
+    let axes: Vec<Value> = (0..3).map(|k| v(&e.axes.column(k).into_owned())).collect();
+    write_json(
+        &stages.join("preshape.json"),
+        &json!({
+            "ellipsoid": {"centre": v(&e.centre), "axes": axes, "semi_axes": v(&e.semi_axes)},
+            "hand": {"fingers": hp.fingers, "approach": v(&hp.approach),
+                     "palm_position": v(&hp.palm.translation.vector),
+                     "contacts": hp.contacts.iter().map(v).collect::<Vec<_>>()},
+        }),
+    )?;
+    for s in &plan.snapshots {
+        let path = stages.join(format!("membrane_{:05}.ply", s.step));
+        write_ply(&s.mesh(), &path).with_context(|| format!("{}: cannot write", path.display()))?;
+    }
+    let grasps: Vec<Value> = plan
+        .history
+        .iter()
+        .map(|g| {
+            json!({"iteration": g.iteration, "membrane_step": g.membrane_step,
+                   "contacts": g.contacts.iter().map(v).collect::<Vec<_>>(),
+                   "max_tangential_force": g.max_tangential})
+        })
+        .collect();
+    write_json(&stages.join("grasps.json"), &json!(grasps))
 }

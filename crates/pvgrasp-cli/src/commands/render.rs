@@ -22,9 +22,10 @@ pub struct Args {
 /// The options of a synthetic capture, shared by `render`, `run`, `demo` and `eval`.
 #[derive(clap::Args, Clone)]
 pub struct CaptureArgs {
-    /// Camera stations: `paper13` or a layout such as `top+ring:8@45+ring:8@15/22.5`.
-    #[arg(long, default_value = "paper13")]
-    pub stations: String,
+    /// Camera stations: `paper13` or a layout such as `top+ring:8@45+ring:8@15/22.5`
+    /// [default: paper13, or `run`'s configuration].
+    #[arg(long)]
+    pub stations: Option<String>,
     /// Image size in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x960", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -57,7 +58,7 @@ pub struct CaptureArgs {
 impl CaptureArgs {
     /// The library's options, validated.
     pub fn options(&self) -> Result<CaptureOptions> {
-        let layout: StationLayout = self.stations.parse()?;
+        let layout: StationLayout = self.stations.as_deref().unwrap_or("paper13").parse()?;
         if !(self.fov_deg > 5.0 && self.fov_deg < 150.0) {
             bail!(
                 "--fov-deg {} must lie between 5 and 150 degrees",

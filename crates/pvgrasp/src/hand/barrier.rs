@@ -14,7 +14,8 @@ use crate::Vec3;
 use nalgebra::{DMatrix, DVector, Isometry3};
 
 /// Gains g (N) and activation distances d₀ of the barriers.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct BarrierGains {
     /// Joint limits: g, and d₀ as a fraction of each joint's range.
     pub joint_limit: f64,

@@ -31,10 +31,13 @@ use crate::Vec3;
 use nalgebra::{DVector, Isometry3, Matrix3, Translation3, Unit, UnitQuaternion};
 use std::f64::consts::TAU;
 
-/// Parameters of the hand preshape.
-#[derive(Clone, Debug, PartialEq)]
+/// Parameters of the hand preshape. (As a configuration table, without `safety_distance`:
+/// that is the planner's δ_f.)
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct PreshapeOptions {
     /// δ_f, the fingertips' distance from the surface (m; §VII-A: 0.02).
+    #[serde(skip)]
     pub safety_distance: f64,
     /// Rolls of the palm about the approach axis tried, evenly spaced over a turn.
     pub rolls: usize,

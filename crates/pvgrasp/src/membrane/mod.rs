@@ -52,7 +52,8 @@ mod grid;
 pub use grid::{Grid, GridPoint};
 
 /// How the membrane's dynamics are integrated (see the module documentation).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Integrator {
     /// The paper's explicit Euler with the decaying repulsion (§IV).
     Euler,
@@ -61,7 +62,8 @@ pub enum Integrator {
 }
 
 /// The membrane's parameters; the defaults are the paper's (§VII-A) where it gives them.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct MembraneParams {
     /// n_m, the number of meridians.
     pub meridians: usize,
@@ -135,8 +137,13 @@ pub struct Snapshot {
 impl Snapshot {
     /// The enclosed volume (m³) and volume centroid c_m (m) of the surface.
     pub fn volume_centroid(&self) -> (f64, Vec3) {
-        let mesh = Mesh::single(self.positions.clone(), self.grid.triangles().to_vec());
+        let mesh = self.mesh();
         crate::mesh::measure::closed_surface_volume_centroid(&mesh, 0..mesh.triangles.len())
+    }
+
+    /// The closed triangle mesh of the surface (m).
+    pub fn mesh(&self) -> Mesh {
+        Mesh::single(self.positions.clone(), self.grid.triangles().to_vec())
     }
 }
 
@@ -246,10 +253,25 @@ impl Membrane {
 
     /// Evolves to equilibrium or the step cap, calling `on_step` after every step.
     pub fn run(&mut self, hull: &VisualHull, mut on_step: impl FnMut(&Membrane)) -> Outcome {
+        self.run_while(hull, |m| {
+            on_step(m);
+            true
+        })
+    }
+
+    /// As [`Membrane::run`], and stops (not converged) after a step where `on_step` returns
+    /// false.
+    pub fn run_while(
+        &mut self,
+        hull: &VisualHull,
+        mut on_step: impl FnMut(&Membrane) -> bool,
+    ) -> Outcome {
         let mut max_speed = f64::INFINITY;
         while self.step < self.params.max_steps {
             max_speed = self.step(hull);
-            on_step(self);
+            if !on_step(self) {
+                break;
+            }
             if max_speed < self.params.rest_speed || self.frozen.iter().all(|&f| f) {
                 return Outcome {
                     steps: self.step,

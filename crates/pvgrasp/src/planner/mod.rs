@@ -60,7 +60,8 @@ use std::collections::HashMap;
 const IK_TOLERANCE: f64 = 1e-5;
 
 /// The unit of the distances in f_Π and f_cm.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum LengthUnit {
     /// Metres, the formulas of §V-B as written: the area force (k_a = 1 N on a unit vector)
     /// then outweighs the plane and centre-of-mass forces about sixty-fold on a hand-sized
@@ -71,10 +72,14 @@ pub enum LengthUnit {
     ObjectSize,
 }
 
-/// The planner's parameters.
-#[derive(Clone, Debug, PartialEq)]
+/// The planner's parameters. (As a configuration table, without `gains` and `barrier`: those
+/// are tables of their own.)
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct PlannerParams {
+    #[serde(skip)]
     pub gains: Gains,
+    #[serde(skip)]
     pub barrier: BarrierGains,
     /// δ_f, the fingertips' distance from the surface while planning (m; §VII-A: 0.02).
     pub safety_distance: f64,
@@ -165,6 +170,22 @@ pub struct Grasp {
     pub plane: GraspPlane,
     pub max_tangential: f64,
     pub forces: Vec<ContactForces>,
+}
+
+impl Grasp {
+    /// The area of the grasp polygon (m²): the contacts projected on the grasp plane Π, in
+    /// order round c_m^Π.
+    pub fn polygon_area(&self) -> f64 {
+        let c = self.plane.project(&self.center_of_mass);
+        let n = self.contacts.len();
+        (0..n)
+            .map(|i| {
+                let a = self.plane.project(&self.contacts[i]) - c;
+                let b = self.plane.project(&self.contacts[(i + 1) % n]) - c;
+                a.cross(&b).dot(&self.plane.normal).abs() / 2.0
+            })
+            .sum()
+    }
 }
 
 /// The local planner (see the module documentation).

@@ -23,6 +23,9 @@ use parry3d_f64::math::Vector as PVec;
 use parry3d_f64::query::PointQueryWithLocation;
 use parry3d_f64::shape::TriMesh;
 
+/// The spacing of the refinement's grasps kept as via points (m).
+const TRAIL_SPACING: f64 = 1e-3;
+
 /// Closest points and interpolated normals on a membrane snapshot.
 struct SurfaceQuery<'a> {
     mesh: TriMesh,
@@ -67,7 +70,8 @@ impl<'a> SurfaceQuery<'a> {
 
 impl Planner<'_> {
     /// Refines the final grid grasp on `snap` (the surface at rest); returns the steps taken.
-    /// The refined grasp is appended to the history when it is better than the grid's.
+    /// When the refined grasp is better than the grid's, it is appended to the history after
+    /// the grasps on the way to it, every `TRAIL_SPACING` (via points for the trajectories).
     pub fn refine(&mut self, snap: &Snapshot) -> usize {
         let Some(start) = self.history.last().cloned() else {
             return 0;
@@ -82,6 +86,10 @@ impl Planner<'_> {
         let mut current: Grasp = start.clone();
         let mut best = start.clone();
         let mut steps = 0;
+        // the grasps on the way to the best one, every TRAIL_SPACING: via points of the
+        // trajectories
+        let mut trail: Vec<Grasp> = Vec::new();
+        let mut best_at = 0;
         // the steps stop once they have shrunk a million-fold: no step that the reach allows
         // lowers the forces any more
         while steps < self.params.refine_steps
@@ -120,6 +128,16 @@ impl Planner<'_> {
             }
             if next.max_tangential < best.max_tangential {
                 best = next.clone();
+                best_at = trail.len();
+            }
+            let moved = next
+                .contacts
+                .iter()
+                .zip(&trail.last().unwrap_or(&start).contacts)
+                .map(|(a, b)| (a - b).norm())
+                .fold(0.0, f64::max);
+            if moved >= TRAIL_SPACING {
+                trail.push(next.clone());
             }
             current = next;
         }
@@ -130,10 +148,14 @@ impl Planner<'_> {
             if best.max_tangential <= self.params.gains.epsilon_f {
                 self.ended = Some(Termination::Converged);
             }
-            self.history.push(Grasp {
-                iteration: self.iterations,
-                ..best
-            });
+            let iteration = self.iterations;
+            self.history.extend(
+                trail
+                    .into_iter()
+                    .take(best_at)
+                    .chain(std::iter::once(best))
+                    .map(|g| Grasp { iteration, ..g }),
+            );
         }
         self.refined_steps = steps;
         steps

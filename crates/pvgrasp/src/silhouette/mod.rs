@@ -93,6 +93,36 @@ pub struct Silhouette {
     pub threshold: f32,
 }
 
+impl Silhouette {
+    /// The background regions the object encloses (not connected to the background around it,
+    /// 4-connected) larger than `min_fraction` of the object's area: a handle or a hole seen
+    /// through — a sign that the object is not genus 0.
+    pub fn holes(&self, min_fraction: f64) -> usize {
+        let b = self.bbox;
+        let (w, h) = (b.umax - b.umin + 3, b.vmax - b.vmin + 3);
+        // the box with a one-pixel background frame; background pixels labelled
+        let crop = GrayImage::from_fn(w, h, |x, y| {
+            let (u, v) = ((x + b.umin) as i64 - 1, (y + b.vmin) as i64 - 1);
+            let inside = u >= 0
+                && v >= 0
+                && (u as u32) < self.mask.width()
+                && (v as u32) < self.mask.height()
+                && self.mask.get_pixel(u as u32, v as u32)[0] >= 128;
+            Luma([if inside { 0 } else { 255 }])
+        });
+        let labels = connected_components(&crop, Connectivity::Four, Luma([0u8]));
+        let outside = labels.get_pixel(0, 0)[0];
+        let mut sizes = std::collections::HashMap::new();
+        for p in labels.pixels() {
+            if p[0] != 0 && p[0] != outside {
+                *sizes.entry(p[0]).or_insert(0u64) += 1;
+            }
+        }
+        let least = (min_fraction * self.area as f64).max(1.0);
+        sizes.values().filter(|&&n| n as f64 >= least).count()
+    }
+}
+
 /// Why no usable silhouette came out of an image.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SilhouetteError {
@@ -324,6 +354,27 @@ pub fn iou(a: &GrayImage, b: &GrayImage) -> f64 {
 mod tests {
     use super::*;
     use crate::camera::{Camera, Intrinsics};
+
+    #[test]
+    fn a_ring_has_one_hole_a_disc_and_a_notched_disc_none() {
+        // a disc of radius 30 px, a ring of radii 30 and 12, a disc notched to its edge
+        let shape = |inside: &dyn Fn(f64, f64) -> bool| {
+            let mask = GrayImage::from_fn(100, 100, |x, y| {
+                let (u, v) = (x as f64 - 49.5, y as f64 - 49.5);
+                Luma([if inside(u, v) { 255 } else { 0 }])
+            });
+            from_mask(&mask).unwrap().holes(0.005)
+        };
+        let r = |u: f64, v: f64| (u * u + v * v).sqrt();
+        assert_eq!(shape(&|u, v| r(u, v) < 30.0), 0);
+        assert_eq!(shape(&|u, v| r(u, v) < 30.0 && r(u, v) > 12.0), 1);
+        assert_eq!(
+            shape(&|u, v| r(u, v) < 30.0 && !(v.abs() < 3.0 && u > 5.0)),
+            0
+        );
+        // a hole smaller than the fraction asked for is not counted
+        assert_eq!(shape(&|u, v| r(u, v) < 30.0 && r(u, v) > 1.0), 0);
+    }
     use crate::mesh::builtin;
     use crate::render::{render, Scene, SceneStyle};
     use crate::stations::StationLayout;

@@ -1,0 +1,225 @@
+//! `plan` and `run` as the whole pipeline (§II–§VI): parallel and serial modes, trajectory.csv,
+//! the configuration (`--config`, `--print-config`), and `run` over the object corpus.
+
+mod common;
+
+use common::{fails, plan, pvgrasp, s, small_views, temp};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// The rows of trajectory.csv: (t, finger, x, y, z).
+fn trajectory(out: &Path) -> Vec<(f64, usize, [f64; 3])> {
+    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let mut lines = text.lines();
+    assert!(lines.next().unwrap().starts_with("t,finger,x,y,z,q0"));
+    lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').take(5).map(|x| x.parse().unwrap()).collect();
+            (v[0], v[1] as usize, [v[2], v[3], v[4]])
+        })
+        .collect()
+}
+
+/// Checks that the last row of each finger is its contact in grasp.json.
+fn ends_on_the_contacts(out: &Path, g: &serde_json::Value) {
+    let rows = trajectory(out);
+    let contacts = g["contacts"].as_array().unwrap();
+    let n = contacts.len();
+    for (row, c) in rows[rows.len() - n..].iter().zip(contacts) {
+        for k in 0..3 {
+            let want = c["position"][k].as_f64().unwrap();
+            assert!((row.2[k] - want).abs() < 2e-6, "{row:?} vs {c}");
+        }
+    }
+    assert!(
+        rows.windows(2).all(|w| w[1].0 >= w[0].0),
+        "time never goes back"
+    );
+}
+
+#[test]
+fn plan_runs_parallel_or_serial_and_writes_the_trajectory() {
+    let dir = temp("pipeline");
+    let views = small_views(&dir);
+    let a = plan(&views, &dir.join("a"), &[]);
+    let b = plan(&views, &dir.join("b"), &[]);
+    assert_eq!(a["mode"], "parallel");
+    assert_eq!(a["trajectory"], "trajectory.csv");
+    // the same input, the same grasp, bit for bit
+    assert_eq!(a["contacts"], b["contacts"]);
+    assert_eq!(
+        std::fs::read(dir.join("a/trajectory.csv")).unwrap(),
+        std::fs::read(dir.join("b/trajectory.csv")).unwrap()
+    );
+    ends_on_the_contacts(&dir.join("a"), &a);
+    let p = &a["parallel"];
+    assert!(p["wall_ms"].as_f64().unwrap() > 0.0 && p["stages_sum_ms"].as_f64().unwrap() > 0.0);
+    assert!(
+        a["motion"]["duration_s"].as_f64().unwrap()
+            > a["motion"]["closing_start_s"].as_f64().unwrap()
+    );
+    for key in [
+        "silhouettes",
+        "preshape",
+        "reconstruction",
+        "planning",
+        "trajectory",
+        "total",
+    ] {
+        assert!(a["timing_ms"][key].as_f64().unwrap() >= 0.0, "{key}");
+    }
+    let serial = plan(&views, &dir.join("serial"), &["--mode", "serial"]);
+    assert_eq!(serial["mode"], "serial");
+    assert!(serial.get("parallel").is_none());
+    ends_on_the_contacts(&dir.join("serial"), &serial);
+    // --dump-stages: the preshapes, membrane snapshots, the planner's grasps
+    plan(
+        &views,
+        &dir.join("dump"),
+        &["--dump-stages", "--dump-every", "20"],
+    );
+    let stages = dir.join("dump/stages");
+    assert!(stages.join("preshape.json").exists() && stages.join("grasps.json").exists());
+    let plys = std::fs::read_dir(&stages)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "ply")
+        })
+        .count();
+    assert!(plys >= 2, "{plys} snapshots");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_configuration_prints_reads_back_and_names_a_bad_key() {
+    let dir = temp("config");
+    let (code, printed, err) = pvgrasp(&["plan", "--print-config", "--k-cm", "0.25"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        printed.contains("[membrane]") && printed.contains("[trajectory]"),
+        "{printed}"
+    );
+    assert!(printed.contains("k_cm = 0.25"), "{printed}");
+    // the printed configuration, read back, prints the same
+    let file = dir.join("effective.toml");
+    std::fs::write(&file, &printed).unwrap();
+    let (code, again, err) = pvgrasp(&["plan", "--print-config", "--config", s(&file)]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(again, printed);
+    let out = dir.join("out");
+    for (text, needle) in [
+        ("[membrane]\ndecay = 2.0\n", "membrane.decay"),
+        ("[trajectory]\nsmoothing = 0.0\n", "trajectory.smoothing"),
+        ("[membrane]\nstifness = 1.0\n", "stifness"),
+        ("mode = \"sideways\"\n", "sideways"),
+    ] {
+        std::fs::write(&file, text).unwrap();
+        fails(
+            &["plan", "--print-config", "--config", s(&file)],
+            &out,
+            needle,
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn run_renders_then_plans_into_one_folder() {
+    let dir = temp("run");
+    let out = dir.join("sphere");
+    let (code, _, err) = pvgrasp(&[
+        "run",
+        "builtin:sphere",
+        "--out",
+        s(&out),
+        "--size",
+        "320x240",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.join("views/transforms.json").exists());
+    let g: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap();
+    ends_on_the_contacts(&out, &g);
+    let bad = dir.join("bad");
+    fails(
+        &["run", "builtin:nothing", "--out", s(&bad)],
+        &bad,
+        "builtin:nothing",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Every corpus object: genus 0 gives a grasp on the written surface whose trajectory ends on
+/// the contacts; genus 1 a grasp with a warning, or a clear exit-1 explanation; never a crash.
+#[test]
+fn run_over_the_corpus() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/objects");
+    let Ok(text) = std::fs::read_to_string(corpus.join("objects.json")) else {
+        eprintln!("skipping: ../shared/objects is absent");
+        return;
+    };
+    let list: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let dir = temp("run-corpus");
+    let objects: Vec<(String, bool)> = list["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| {
+            (
+                o["file"].as_str().unwrap().to_string(),
+                o["genus0"].as_bool().unwrap(),
+            )
+        })
+        .collect();
+    let lines: Vec<String> = objects
+        .par_iter()
+        .map(|(file, genus0)| {
+            let out = dir.join(file.replace('.', "_"));
+            let mesh = corpus.join(file);
+            let (code, _, err) = pvgrasp(&[
+                "run",
+                s(&mesh),
+                "--out",
+                s(&out),
+                "--size",
+                "640x480",
+                "--use-masks",
+            ]);
+            if !genus0 {
+                assert!(code == 0 || code == 1, "{file}: exit {code}: {err}");
+                if code == 0 {
+                    assert!(
+                        err.contains("warning:") && err.contains("genus 0"),
+                        "{file}: {err}"
+                    );
+                }
+                return format!("{file}: exit {code}");
+            }
+            assert_eq!(code, 0, "{file}: {err}");
+            let g: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap())
+                    .unwrap();
+            ends_on_the_contacts(&out, &g);
+            let ply = std::fs::read(out.join("surface.ply")).unwrap();
+            let surface = pvgrasp::mesh::load::parse_ply(&ply).unwrap();
+            let solid = pvgrasp::mesh::Solid::new(&surface).unwrap();
+            for c in g["contacts"].as_array().unwrap() {
+                let p = pvgrasp::Vec3::new(
+                    c["position"][0].as_f64().unwrap(),
+                    c["position"][1].as_f64().unwrap(),
+                    c["position"][2].as_f64().unwrap(),
+                );
+                let d = solid.distance_to_surface(&p);
+                assert!(d <= 1e-3, "{file}: a contact {d} m off surface.ply");
+            }
+            std::fs::remove_dir_all(&out).ok();
+            format!("{file}: ok")
+        })
+        .collect();
+    eprintln!("{}", lines.join("\n"));
+    std::fs::remove_dir_all(&dir).ok();
+}

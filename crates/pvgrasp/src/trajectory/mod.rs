@@ -1,0 +1,506 @@
+//! The fingers' trajectories of §VI, generated online as the plan forms.
+//!
+//! "The sequence of intermediate configurations is suitably filtered by a spatial low-pass
+//! filter and interpolated in order to achieve a smooth path for the fingers. [...] only the
+//! final configuration needs to be reached exactly, while the intermediate configurations can
+//! be considered as via points [...] computed online with a one step delay. [...] the actual
+//! paths of the fingers [are] offset by a safety distance δ_f along the normal to the surface.
+//! When the final configuration is reached, the offset is progressively reduced to zero."
+//!
+//! How, here ([`TrajectoryGenerator`]):
+//! - Via point k of finger i: its touch point p_i + δ_f v_i (the point of the fingertip that
+//!   will touch, m), its normal v_i and the palm pose, from the planner's grasp k.
+//! - The spatial low-pass filter: the control points are the via points smoothed
+//!   exponentially, c_k = c_{k−1} + α (x_k − c_{k−1}) (α = `smoothing`; normals renormalised,
+//!   the palm's rotation slerped).
+//! - The interpolation: the uniform cubic B-spline on the control points, C² everywhere. A
+//!   segment needs the control point after it, so it is generated as soon as the next via point
+//!   arrives: the paper's one-step delay. The first control point and the final via point
+//!   (unfiltered) are each taken three times, so that the path starts at rest on the first via
+//!   point and ends at rest exactly on the final configuration.
+//! - The closing: the offset goes from δ_f to 0 along the final normals by the quintic blend
+//!   (at rest at both ends, so speed and acceleration stay continuous at the join).
+//! - Joints: every sample's fingertip centre (touch point + fingertip radius along v_i) by each
+//!   finger's IK, warm-started from the previous sample, within the joint limits; the palm
+//!   follows the smoothed palm poses.
+//! - Timing: one segment takes Δ = `step_time`, stretched (uniformly, which keeps the path C²
+//!   in time) until no joint moves faster than its velocity limit and no fingertip faster than
+//!   `max_fingertip_speed`; the closing takes `closing_time`, stretched the same way.
+
+pub mod spline;
+
+use crate::hand::{Hand, IkOptions};
+use crate::planner::Grasp;
+use crate::Vec3;
+use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion};
+use spline::{bspline, bspline_rotation, quintic};
+
+/// The trajectory generator's parameters.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrajectoryParams {
+    /// Δ, the time of one B-spline segment (one planner step) before stretching (s).
+    pub step_time: f64,
+    /// α ∈ (0, 1], the low-pass filter's weight of a new via point (1: no filtering).
+    pub smoothing: f64,
+    /// Samples per segment.
+    pub samples_per_step: usize,
+    /// The closing phase's time before stretching (s) and its samples.
+    pub closing_time: f64,
+    pub closing_samples: usize,
+    /// The fastest a fingertip may move (m/s).
+    pub max_fingertip_speed: f64,
+}
+
+impl Default for TrajectoryParams {
+    fn default() -> Self {
+        Self {
+            step_time: 0.02,
+            smoothing: 0.3,
+            samples_per_step: 4,
+            closing_time: 1.0,
+            closing_samples: 25,
+            max_fingertip_speed: 0.1,
+        }
+    }
+}
+
+/// One sample of the hand's motion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectorySample {
+    /// Time from the start (s).
+    pub t: f64,
+    /// Per grasping finger: the touch point (m), the outward normal it is offset along, and
+    /// the joint positions (rad, or m for a prismatic joint).
+    pub points: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub joints: Vec<DVector<f64>>,
+    /// The touch points' offset from the surface along the normals (m): δ_f until the closing.
+    pub offset: f64,
+    /// Palm → world.
+    pub palm: Isometry3<f64>,
+    /// The newest via point the sample depends on (0: the first pushed), until the closing.
+    pub via: usize,
+}
+
+/// The hand's whole motion: the approach along the planner's grasps, then the closing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// The grasping fingers (indices into the hand's fingers), in contact order.
+    pub fingers: Vec<usize>,
+    pub samples: Vec<TrajectorySample>,
+    /// When the closing phase starts (s), and the segment time Δ used (s).
+    pub closing_start: f64,
+    pub step_time: f64,
+    /// The largest IK residual of a fingertip over all samples (m).
+    pub max_ik_residual: f64,
+}
+
+impl Trajectory {
+    /// The trajectory as CSV: a header row `t,finger,x,y,z,q0,...` and one row per sample and
+    /// finger (the finger's index in the hand, its touch point in metres, its joint positions).
+    pub fn to_csv(&self) -> String {
+        let dof = self
+            .samples
+            .first()
+            .map_or(0, |s| s.joints.iter().map(|q| q.len()).max().unwrap_or(0));
+        let mut out = String::from("t,finger,x,y,z");
+        for k in 0..dof {
+            out.push_str(&format!(",q{k}"));
+        }
+        out.push('\n');
+        for s in &self.samples {
+            for (i, &f) in self.fingers.iter().enumerate() {
+                let p = s.points[i];
+                out.push_str(&format!("{:.6},{f},{:.6},{:.6},{:.6}", s.t, p.x, p.y, p.z));
+                for k in 0..dof {
+                    match s.joints[i].get(k) {
+                        Some(v) => out.push_str(&format!(",{v:.6}")),
+                        None => out.push(','),
+                    }
+                }
+                out.push('\n');
+            }
+        }
+        out
+    }
+}
+
+/// A control point: per finger the touch point and normal, and the palm.
+#[derive(Clone, Debug)]
+struct Control {
+    touch: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    palm_at: Vec3,
+    palm_turn: UnitQuaternion<f64>,
+}
+
+impl Control {
+    fn of(grasp: &Grasp, offset: f64) -> Self {
+        Self::at(&grasp.contacts, &grasp.normals, &grasp.palm, offset)
+    }
+
+    fn at(contacts: &[Vec3], normals: &[Vec3], palm: &Isometry3<f64>, offset: f64) -> Self {
+        Self {
+            touch: contacts
+                .iter()
+                .zip(normals)
+                .map(|(p, v)| p + v * offset)
+                .collect(),
+            normals: normals.to_vec(),
+            palm_at: palm.translation.vector,
+            palm_turn: palm.rotation,
+        }
+    }
+
+    /// `self` moved the fraction `a` of the way to `to`.
+    fn toward(&self, to: &Control, a: f64) -> Self {
+        let lerp = |x: &Vec3, y: &Vec3| x + (y - x) * a;
+        Self {
+            touch: self
+                .touch
+                .iter()
+                .zip(&to.touch)
+                .map(|(x, y)| lerp(x, y))
+                .collect(),
+            normals: self
+                .normals
+                .iter()
+                .zip(&to.normals)
+                .map(|(x, y)| lerp(x, y).try_normalize(1e-12).unwrap_or(*y))
+                .collect(),
+            palm_at: lerp(&self.palm_at, &to.palm_at),
+            palm_turn: self.palm_turn.slerp(&to.palm_turn, a),
+        }
+    }
+}
+
+/// A sample before its time is known: its place in B-spline segments (one unit a segment).
+struct Pending {
+    u: f64,
+    sample: TrajectorySample,
+}
+
+/// Builds the trajectory from the planner's grasps, one at a time (see the module docs).
+pub struct TrajectoryGenerator<'h> {
+    hand: &'h Hand,
+    fingers: Vec<usize>,
+    params: TrajectoryParams,
+    safety_distance: f64,
+    filtered: Option<Control>,
+    control: Vec<Control>,
+    next_segment: usize,
+    approach: Vec<Pending>,
+    /// Via points pushed.
+    vias: usize,
+    /// Warm starts of every finger of the hand (idle ones too).
+    joints: Vec<DVector<f64>>,
+    max_residual: f64,
+}
+
+impl<'h> TrajectoryGenerator<'h> {
+    /// A generator for `hand`'s fingers `fingers` (in contact order), starting from joint
+    /// positions `joints` (every finger of the hand), with the planner's safety distance δ_f
+    /// (m).
+    pub fn new(
+        hand: &'h Hand,
+        fingers: &[usize],
+        joints: &[DVector<f64>],
+        safety_distance: f64,
+        params: TrajectoryParams,
+    ) -> Self {
+        Self {
+            hand,
+            fingers: fingers.to_vec(),
+            params,
+            safety_distance,
+            filtered: None,
+            control: Vec::new(),
+            next_segment: 0,
+            approach: Vec::new(),
+            vias: 0,
+            joints: joints.to_vec(),
+            max_residual: 0.0,
+        }
+    }
+
+    /// The B-spline segments generated so far: after k via points, k − 1 (the one-step delay).
+    pub fn segments(&self) -> usize {
+        self.next_segment
+    }
+
+    /// Takes the planner's next grasp (a via point) and generates the segments it completes.
+    pub fn push(&mut self, grasp: &Grasp) {
+        self.push_pose(&grasp.contacts, &grasp.normals, &grasp.palm);
+    }
+
+    /// Takes a via point given as contacts (m) with outward normals, in contact order, and the
+    /// palm (palm → world): the hand preshape, before the planner's first grasp.
+    pub fn push_pose(&mut self, contacts: &[Vec3], normals: &[Vec3], palm: &Isometry3<f64>) {
+        let target = Control::at(contacts, normals, palm, self.safety_distance);
+        self.vias += 1;
+        let next = match &self.filtered {
+            None => {
+                self.control.extend([target.clone(), target.clone()]);
+                target
+            }
+            Some(f) => f.toward(&target, self.params.smoothing.clamp(1e-6, 1.0)),
+        };
+        self.control.push(next.clone());
+        self.filtered = Some(next);
+        self.emit();
+    }
+
+    /// Ends the approach on `last` (the final grasp, met exactly), adds the closing and times
+    /// the whole (see the module docs).
+    pub fn finish(mut self, last: &Grasp) -> Trajectory {
+        if self.filtered.is_none() {
+            self.push(last);
+        }
+        let end = Control::of(last, self.safety_distance);
+        self.control.extend([end.clone(), end.clone(), end]);
+        self.emit();
+        // the final point itself, where the last segment ends
+        let n = self.control.len();
+        let u = self.next_segment as f64;
+        let sample = self.sample_segment(n - 4, 1.0);
+        self.approach.push(Pending { u, sample });
+        let closed = self.closing_palm(last);
+        let closing: Vec<TrajectorySample> = (1..=self.params.closing_samples.max(1))
+            .map(|k| {
+                let tau = k as f64 / self.params.closing_samples.max(1) as f64;
+                let offset = self.safety_distance * (1.0 - quintic(tau));
+                let points: Vec<Vec3> = last
+                    .contacts
+                    .iter()
+                    .zip(&last.normals)
+                    .map(|(p, v)| p + v * offset)
+                    .collect();
+                let at = last.palm.translation.vector
+                    + (closed.translation.vector - last.palm.translation.vector) * quintic(tau);
+                let palm = Isometry3::from_parts(Translation3::from(at), last.palm.rotation);
+                self.solve(points, last.normals.clone(), offset, palm)
+            })
+            .collect();
+        self.time(closing)
+    }
+
+    /// The palm for the closed grasp: `last`'s, moved (up to 3 cm) so that the fingers reach
+    /// their contacts (fingertip spheres on them): up to 20 times against the fingers' mean
+    /// shortfall, each move kept while the worst finger falls less short. The closing moves the
+    /// palm there as the offset shrinks.
+    fn closing_palm(&self, last: &Grasp) -> Isometry3<f64> {
+        let ik = IkOptions {
+            restarts: 2,
+            ..IkOptions::default()
+        };
+        let r = self.hand.fingertip_radius;
+        // the worst residual and the fingers' mean shortfall (world frame) with the palm at `at`
+        let reach = |at: &Vec3| {
+            let palm = Isometry3::from_parts(Translation3::from(*at), last.palm.rotation);
+            let to_palm = palm.inverse();
+            let mut worst: f64 = 0.0;
+            let mut mean = Vec3::zeros();
+            for (i, &f) in self.fingers.iter().enumerate() {
+                let chain = &self.hand.fingers[f].chain;
+                let centre = last.contacts[i] + last.normals[i] * r;
+                let target = (to_palm * Point3::from(centre)).coords;
+                let sol = chain.inverse(&target, &self.joints[f], &ik);
+                worst = worst.max(sol.residual);
+                mean += palm.rotation * (chain.fingertip(&sol.q) - target);
+            }
+            (worst, mean / self.fingers.len() as f64)
+        };
+        let start = last.palm.translation.vector;
+        let mut at = start;
+        let (mut worst, mut mean) = reach(&at);
+        for _ in 0..20 {
+            if worst <= 1e-4 {
+                break;
+            }
+            let mut next = at - mean;
+            if (next - start).norm() > 0.03 {
+                next = start + (next - start) * (0.03 / (next - start).norm());
+            }
+            let (w, m) = reach(&next);
+            if w >= worst {
+                break;
+            }
+            (at, worst, mean) = (next, w, m);
+        }
+        Isometry3::from_parts(Translation3::from(at), last.palm.rotation)
+    }
+
+    /// Generates every segment whose four control points are known.
+    fn emit(&mut self) {
+        let per = self.params.samples_per_step.max(1);
+        while self.next_segment + 4 <= self.control.len() {
+            for k in 0..per {
+                let s = k as f64 / per as f64;
+                let sample = self.sample_segment(self.next_segment, s);
+                self.approach.push(Pending {
+                    u: self.next_segment as f64 + s,
+                    sample,
+                });
+            }
+            self.next_segment += 1;
+        }
+    }
+
+    /// The sample at s of segment `j` (control points j..j+4), its joints solved.
+    fn sample_segment(&mut self, j: usize, s: f64) -> TrajectorySample {
+        let c = &self.control[j..j + 4];
+        let n = self.fingers.len();
+        let points: Vec<Vec3> = (0..n)
+            .map(|i| {
+                bspline(
+                    [
+                        &c[0].touch[i],
+                        &c[1].touch[i],
+                        &c[2].touch[i],
+                        &c[3].touch[i],
+                    ],
+                    s,
+                )
+            })
+            .collect();
+        let normals: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let v = c.iter().map(|x| &x.normals[i]).collect::<Vec<_>>();
+                bspline([v[0], v[1], v[2], v[3]], s)
+                    .try_normalize(1e-12)
+                    .unwrap_or(c[3].normals[i])
+            })
+            .collect();
+        let at = bspline(
+            [&c[0].palm_at, &c[1].palm_at, &c[2].palm_at, &c[3].palm_at],
+            s,
+        );
+        let turn = bspline_rotation(
+            [
+                &c[0].palm_turn,
+                &c[1].palm_turn,
+                &c[2].palm_turn,
+                &c[3].palm_turn,
+            ],
+            s,
+        );
+        let palm = Isometry3::from_parts(Translation3::from(at), turn);
+        self.solve(points, normals, self.safety_distance, palm)
+    }
+
+    /// The sample with touch points `points` (m) offset `offset` (m) along `normals`, the palm
+    /// at `palm`: every grasping finger's IK from the previous sample.
+    fn solve(
+        &mut self,
+        points: Vec<Vec3>,
+        normals: Vec<Vec3>,
+        offset: f64,
+        palm: Isometry3<f64>,
+    ) -> TrajectorySample {
+        let to_palm = palm.inverse();
+        // from the previous sample only (a restart could jump to another branch), but for the
+        // first sample, which starts from the joints given
+        let ik = IkOptions {
+            restarts: if self.approach.is_empty() { 2 } else { 0 },
+            max_step: 0.05,
+            ..IkOptions::default()
+        };
+        let r = self.hand.fingertip_radius;
+        let mut joints = Vec::with_capacity(self.fingers.len());
+        for (i, &f) in self.fingers.iter().enumerate() {
+            let centre = points[i] + normals[i] * r;
+            let target = (to_palm * Point3::from(centre)).coords;
+            let sol = self.hand.fingers[f]
+                .chain
+                .inverse(&target, &self.joints[f], &ik);
+            self.max_residual = self.max_residual.max(sol.residual);
+            self.joints[f] = sol.q.clone();
+            joints.push(sol.q);
+        }
+        // segment j's newest control point, j + 3, is via point j + 1 (the first via point is
+        // taken three times); the final point's copies are not via points
+        let via = (self.next_segment + 1).min(self.vias.saturating_sub(1));
+        TrajectorySample {
+            t: 0.0,
+            points,
+            normals,
+            joints,
+            offset,
+            palm,
+            via,
+        }
+    }
+
+    /// The smallest time per unit of parameter that keeps `samples` (spaced `du` apart)
+    /// within the joints' and fingertips' speed limits (s).
+    fn time_needed<'a>(
+        &self,
+        samples: impl Iterator<Item = (&'a TrajectorySample, &'a TrajectorySample)>,
+        du: f64,
+    ) -> f64 {
+        let mut need: f64 = 0.0;
+        for (a, b) in samples {
+            for (i, &f) in self.fingers.iter().enumerate() {
+                for (k, joint) in self.hand.fingers[f].chain.actuated.iter().enumerate() {
+                    if joint.velocity.is_finite() && joint.velocity > 0.0 {
+                        let dq = (b.joints[i][k] - a.joints[i][k]).abs();
+                        need = need.max(dq / (du * joint.velocity));
+                    }
+                }
+                let dp = (b.points[i] - a.points[i]).norm();
+                need = need.max(dp / (du * self.params.max_fingertip_speed));
+            }
+        }
+        // the sampled differences see a little less than the curves' peak speeds
+        need * 1.1
+    }
+
+    /// Times the approach samples and the closing samples (see the module docs).
+    fn time(self, closing: Vec<TrajectorySample>) -> Trajectory {
+        let du = 1.0 / self.params.samples_per_step.max(1) as f64;
+        let step_time = self.params.step_time.max(
+            self.time_needed(
+                self.approach
+                    .windows(2)
+                    .map(|w| (&w[0].sample, &w[1].sample)),
+                du,
+            ),
+        );
+        let mut samples: Vec<TrajectorySample> = self
+            .approach
+            .iter()
+            .map(|p| TrajectorySample {
+                t: p.u * step_time,
+                ..p.sample.clone()
+            })
+            .collect();
+        let closing_start = samples.last().map_or(0.0, |s| s.t);
+        let dtau = 1.0 / closing.len().max(1) as f64;
+        let joined: Vec<&TrajectorySample> = samples.last().into_iter().chain(&closing).collect();
+        let closing_time = self
+            .params
+            .closing_time
+            .max(self.time_needed(joined.windows(2).map(|w| (w[0], w[1])), dtau));
+        let n = closing.len();
+        samples.extend(
+            closing
+                .into_iter()
+                .enumerate()
+                .map(|(k, s)| TrajectorySample {
+                    t: closing_start + closing_time * (k + 1) as f64 / n as f64,
+                    ..s
+                }),
+        );
+        Trajectory {
+            fingers: self.fingers,
+            samples,
+            closing_start,
+            step_time,
+            max_ik_residual: self.max_residual,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

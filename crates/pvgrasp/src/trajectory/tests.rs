@@ -1,0 +1,158 @@
+use super::*;
+use crate::hand::preshape_hand;
+use crate::membrane::{Membrane, MembraneParams};
+use crate::planner::{Planner, PlannerParams};
+use crate::preshape::Ellipsoid;
+use nalgebra::Matrix3;
+
+const CENTRE: Vec3 = Vec3::new(0.0, 0.0, 0.05);
+const RADIUS: f64 = 0.04;
+
+/// The planner's grasps on a sphere of radius 4 cm (its surface built directly), started away
+/// from the optimum, and the trajectory generated from them one by one.
+fn sphere_trajectory(fingers: &[usize]) -> (Trajectory, Vec<Grasp>, usize) {
+    let e = Ellipsoid {
+        centre: CENTRE,
+        axes: Matrix3::from_columns(&[Vec3::z(), Vec3::x(), Vec3::y()]),
+        semi_axes: Vec3::repeat(RADIUS),
+    };
+    let snap = Membrane::on_ellipsoid(&e, MembraneParams::default()).snapshot();
+    let hand = Hand::builtin();
+    let table = Some([0.0, 0.0, 1.0, 0.0]);
+    let mut pre = preshape_hand(&hand, &e, fingers, table, &Default::default()).unwrap();
+    let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 25f64.to_radians());
+    pre.contacts[0] = CENTRE + turn * (pre.contacts[0] - CENTRE);
+    let params = PlannerParams::default();
+    let delta = params.safety_distance;
+    let mut planner = Planner::new(&hand, &pre, &snap, table, params);
+    let mut gen = TrajectoryGenerator::new(
+        &hand,
+        fingers,
+        &pre.joints,
+        delta,
+        TrajectoryParams::default(),
+    );
+    let mut pushed = 0;
+    let mut delays = 0;
+    loop {
+        let end = planner.step(&snap, true);
+        for g in &planner.history()[pushed..] {
+            gen.push(g);
+            pushed += 1;
+            // one segment per via point after the first: the one-step delay
+            if gen.segments() + 1 != pushed {
+                delays += 1;
+            }
+        }
+        if end.is_some() {
+            break;
+        }
+    }
+    let history = planner.history().to_vec();
+    let traj = gen.finish(planner.final_grasp().unwrap());
+    (traj, history, delays)
+}
+
+#[test]
+fn the_paths_start_and_end_on_the_grasps_offset_by_delta_f_then_close() {
+    let hand = Hand::builtin();
+    for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
+        let (traj, history, delays) = sphere_trajectory(&fingers);
+        assert_eq!(delays, 0, "a segment per via point after the first");
+        let last = history.last().unwrap();
+        let first = &history[0];
+        let delta = PlannerParams::default().safety_distance;
+        let (s0, end) = (&traj.samples[0], traj.samples.last().unwrap());
+        for i in 0..fingers.len() {
+            // the first sample on the first via point, the last one on the contact
+            let start = first.contacts[i] + first.normals[i] * delta;
+            assert!((s0.points[i] - start).norm() < 1e-9);
+            assert!((end.points[i] - last.contacts[i]).norm() < 1e-9);
+        }
+        assert_eq!(end.offset, 0.0);
+        // until the closing every touch point is δ_f off the sphere (± 2 mm), then comes down
+        let mut lowest: f64 = f64::INFINITY;
+        for s in &traj.samples {
+            for p in &s.points {
+                let d = (p - CENTRE).norm() - RADIUS;
+                if s.t <= traj.closing_start {
+                    assert!((d - delta).abs() <= 2e-3, "{} m off at t = {}", d, s.t);
+                }
+                lowest = lowest.min(d);
+            }
+        }
+        assert!(
+            lowest.abs() < 1e-3,
+            "the closing ends on the surface ({lowest} m)"
+        );
+        // the final configuration is reached: the fingertip spheres on the contacts
+        for (i, &f) in fingers.iter().enumerate() {
+            let tip = hand.fingertip_in_world(&end.palm, f, &end.joints[i]);
+            let want = last.contacts[i] + last.normals[i] * hand.fingertip_radius;
+            assert!(
+                (tip - want).norm() <= 1e-3,
+                "finger {f}: {} m",
+                (tip - want).norm()
+            );
+        }
+        assert!(traj.max_ik_residual <= 1e-3, "{}", traj.max_ik_residual);
+    }
+}
+
+#[test]
+fn the_motion_is_smooth_and_within_the_joint_limits_and_speeds() {
+    let hand = Hand::builtin();
+    let (traj, _, _) = sphere_trajectory(&[0, 1, 2]);
+    let s = &traj.samples;
+    assert!(s.windows(2).all(|w| w[1].t > w[0].t), "time increases");
+    let velocity =
+        |k: usize, i: usize| (s[k + 1].points[i] - s[k].points[i]) / (s[k + 1].t - s[k].t);
+    let mut top: f64 = 0.0;
+    let mut jump: f64 = 0.0;
+    for i in 0..3 {
+        for k in 0..s.len() - 2 {
+            top = top.max(velocity(k, i).norm());
+            jump = jump.max((velocity(k + 1, i) - velocity(k, i)).norm());
+        }
+    }
+    // no velocity step: neighbouring intervals' velocities differ by a small part of the top
+    assert!(
+        top > 0.0 && jump <= 0.25 * top,
+        "velocity jumps by {jump} m/s of {top} m/s"
+    );
+    // at rest where the approach ends and the closing starts
+    let k = s.iter().position(|x| x.t >= traj.closing_start).unwrap();
+    for i in 0..3 {
+        assert!(velocity(k - 1, i).norm() <= 0.1 * top && velocity(k, i).norm() <= 0.1 * top);
+    }
+    for (i, &f) in traj.fingers.iter().enumerate() {
+        let chain = &hand.fingers[f].chain;
+        for w in s.windows(2) {
+            let dt = w[1].t - w[0].t;
+            for (k, a) in chain.actuated.iter().enumerate() {
+                let q = w[1].joints[i][k];
+                assert!(q >= a.lower - 1e-12 && q <= a.upper + 1e-12);
+                let speed = (q - w[0].joints[i][k]).abs() / dt;
+                assert!(speed <= a.velocity, "finger {f} joint {k}: {speed} rad/s");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_csv_has_a_row_per_sample_and_finger_ending_on_the_contacts() {
+    let (traj, history, _) = sphere_trajectory(&[0, 1, 2]);
+    let csv = traj.to_csv();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("t,finger,x,y,z,q0,q1,q2,q3"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), traj.samples.len() * 3);
+    let last = history.last().unwrap();
+    for (i, row) in rows[rows.len() - 3..].iter().enumerate() {
+        assert_eq!(row[1] as usize, traj.fingers[i]);
+        let p = Vec3::new(row[2], row[3], row[4]);
+        assert!((p - last.contacts[i]).norm() < 2e-6);
+    }
+}
