@@ -276,9 +276,11 @@ impl<'h> TrajectoryGenerator<'h> {
                     .zip(&last.normals)
                     .map(|(p, v)| p + v * offset)
                     .collect();
+                let blend = quintic(tau);
                 let at = last.palm.translation.vector
-                    + (closed.translation.vector - last.palm.translation.vector) * quintic(tau);
-                let palm = Isometry3::from_parts(Translation3::from(at), last.palm.rotation);
+                    + (closed.translation.vector - last.palm.translation.vector) * blend;
+                let turn = last.palm.rotation.slerp(&closed.rotation, blend);
+                let palm = Isometry3::from_parts(Translation3::from(at), turn);
                 self.solve(points, last.normals.clone(), offset, palm)
             })
             .collect();
@@ -287,9 +289,28 @@ impl<'h> TrajectoryGenerator<'h> {
 
     /// The palm for the closed grasp: `last`'s, moved (up to 3 cm) so that the fingers reach
     /// their contacts (fingertip spheres on them): up to 20 times against the fingers' mean
-    /// shortfall, each move kept while the worst finger falls less short. The closing moves the
-    /// palm there as the offset shrinks.
+    /// shortfall, each move kept while the worst finger falls less short; when a finger still
+    /// misses by more than 1 mm, the same from the palm turned about the approach axis by up to
+    /// ±20° (2.5° steps), keeping the turn that reaches best. The closing moves the palm there
+    /// as the offset shrinks.
     fn closing_palm(&self, last: &Grasp) -> Isometry3<f64> {
+        let axis = nalgebra::Unit::new_normalize(last.palm.rotation * self.hand.approach_axis);
+        let (mut best, mut worst) = self.closing_shift(last, last.palm.rotation);
+        if worst > 1e-3 {
+            for k in (-8..=8).filter(|&k| k != 0) {
+                let turn = UnitQuaternion::from_axis_angle(&axis, (2.5 * k as f64).to_radians());
+                let (palm, w) = self.closing_shift(last, turn * last.palm.rotation);
+                if w < worst - 1e-6 {
+                    (best, worst) = (palm, w);
+                }
+            }
+        }
+        best
+    }
+
+    /// The palm with rotation `rotation` moved against the fingers' mean shortfall (see
+    /// `closing_palm`), and its worst finger's residual (m).
+    fn closing_shift(&self, last: &Grasp, rotation: UnitQuaternion<f64>) -> (Isometry3<f64>, f64) {
         let ik = IkOptions {
             restarts: 2,
             ..IkOptions::default()
@@ -297,7 +318,7 @@ impl<'h> TrajectoryGenerator<'h> {
         let r = self.hand.fingertip_radius;
         // the worst residual and the fingers' mean shortfall (world frame) with the palm at `at`
         let reach = |at: &Vec3| {
-            let palm = Isometry3::from_parts(Translation3::from(*at), last.palm.rotation);
+            let palm = Isometry3::from_parts(Translation3::from(*at), rotation);
             let to_palm = palm.inverse();
             let mut worst: f64 = 0.0;
             let mut mean = Vec3::zeros();
@@ -328,7 +349,10 @@ impl<'h> TrajectoryGenerator<'h> {
             }
             (at, worst, mean) = (next, w, m);
         }
-        Isometry3::from_parts(Translation3::from(at), last.palm.rotation)
+        (
+            Isometry3::from_parts(Translation3::from(at), rotation),
+            worst,
+        )
     }
 
     /// Generates every segment whose four control points are known.
