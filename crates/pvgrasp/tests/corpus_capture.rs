@@ -17,7 +17,14 @@ fn check(name: &str, mesh: &Mesh) -> (f64, f64) {
     let dir = temp_dir(name);
     let cap = capture(mesh, &CaptureOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
     cap.write(&dir).unwrap();
-    let views = load(&dir, LoadOptions { masks: true }).unwrap();
+    let views = load(
+        &dir,
+        LoadOptions {
+            masks: true,
+            masks_only: false,
+        },
+    )
+    .unwrap();
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("transforms.json")).unwrap())
             .unwrap();
@@ -25,7 +32,7 @@ fn check(name: &str, mesh: &Mesh) -> (f64, f64) {
     let (mut seg_min, mut proj_min) = (1.0f64, 1.0f64);
     for (k, f) in views.frames.iter().enumerate() {
         let mask = f.mask.as_ref().unwrap();
-        let s = segment(&f.image, &SegmentOptions::default())
+        let s = segment(f.image.as_ref().unwrap(), &SegmentOptions::default())
             .unwrap_or_else(|e| panic!("{name} frame {k}: {e}"));
         let q = iou(&s.mask, mask);
         let p = iou(

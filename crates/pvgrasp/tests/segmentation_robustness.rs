@@ -26,12 +26,19 @@ fn min_iou_of(objects: &[&str], label: &str, opts: CaptureOptions) -> f64 {
             let mesh = builtin::by_name(name).unwrap();
             let dir = temp_dir(&format!("{label}-{name}"));
             capture(&mesh, &opts).unwrap().write(&dir).unwrap();
-            let views = load(&dir, LoadOptions { masks: true }).unwrap();
+            let views = load(
+                &dir,
+                LoadOptions {
+                    masks: true,
+                    masks_only: false,
+                },
+            )
+            .unwrap();
             let worst = views
                 .frames
                 .iter()
                 .map(|f| {
-                    let s = segment(&f.image, &SegmentOptions::default()).unwrap();
+                    let s = segment(f.image.as_ref().unwrap(), &SegmentOptions::default()).unwrap();
                     iou(&s.mask, f.mask.as_ref().unwrap())
                 })
                 .fold(1.0, f64::min);

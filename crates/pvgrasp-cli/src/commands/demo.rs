@@ -60,7 +60,13 @@ pub fn run(args: Args) -> Result<()> {
         let render_s = t0.elapsed().as_secs_f64();
         cap.write(&dir.join("views"))
             .with_context(|| format!("{name}: cannot write views"))?;
-        let views = views::load(&dir.join("views"), LoadOptions { masks: true })?;
+        let views = views::load(
+            &dir.join("views"),
+            LoadOptions {
+                masks: true,
+                masks_only: false,
+            },
+        )?;
         let t1 = Instant::now();
         let sils = silhouettes(&views, false)?;
         let seg_ms = t1.elapsed().as_secs_f64() * 1e3;

@@ -47,6 +47,7 @@ pub fn run(args: Args) -> Result<()> {
         &views_dir.join("transforms.json"),
         LoadOptions {
             masks: args.use_masks,
+            masks_only: args.use_masks,
         },
     )?;
     let load_ms = t0.elapsed().as_secs_f64() * 1e3;

@@ -19,12 +19,13 @@ pub struct ViewsArgs {
 }
 
 impl ViewsArgs {
-    /// Reads the views, with their masks when `--use-masks`.
+    /// Reads the views; with `--use-masks` their masks instead of their images.
     pub fn load(&self) -> Result<Views> {
         Ok(views::load(
             &self.views,
             LoadOptions {
                 masks: self.use_masks,
+                masks_only: self.use_masks,
             },
         )?)
     }
@@ -45,9 +46,11 @@ pub fn silhouettes(views: &Views, use_masks: bool) -> Result<Vec<Silhouette>> {
     let results: Vec<_> = views
         .frames
         .par_iter()
-        .map(|f| match (&f.mask, use_masks) {
-            (Some(m), true) => silhouette::from_mask(m),
-            _ => silhouette::segment(&f.image, &opts),
+        .map(|f| match (&f.mask, &f.image) {
+            (Some(m), _) if use_masks => silhouette::from_mask(m),
+            (_, Some(image)) => silhouette::segment(image, &opts),
+            (Some(m), None) => silhouette::from_mask(m),
+            (None, None) => unreachable!("a frame has its image or its mask"),
         })
         .collect();
     results

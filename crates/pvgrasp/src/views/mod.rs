@@ -22,11 +22,12 @@ pub struct ViewsError {
     pub detail: String,
 }
 
-/// One view: its camera, its RGB image and, when loaded, its mask (255 object, 0 background).
+/// One view: its camera, its RGB image (unless only the masks were read) and, when loaded,
+/// its mask (255 object, 0 background).
 #[derive(Clone, Debug)]
 pub struct Frame {
     pub spec: FrameSpec,
-    pub image: RgbImage,
+    pub image: Option<RgbImage>,
     pub mask: Option<GrayImage>,
 }
 
@@ -40,11 +41,13 @@ pub struct Views {
     pub table_plane: Option<[f64; 4]>,
 }
 
-/// What to read besides the images.
+/// What to read.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LoadOptions {
     /// Read each frame's `mask_path` (required in every frame when set).
     pub masks: bool,
+    /// With `masks`: do not read (or decode) the images, which the masks stand in for.
+    pub masks_only: bool,
 }
 
 /// The `transforms.json` a VIEWS argument names: the file itself or the one in a folder.
@@ -97,7 +100,11 @@ pub fn load(views: &Path, opts: LoadOptions) -> Result<Views, ViewsError> {
                 }
                 Ok(img)
             };
-            let image = read_sized("image", &spec.file_path)?.to_rgb8();
+            let image = if opts.masks && opts.masks_only {
+                None
+            } else {
+                Some(read_sized("image", &spec.file_path)?.to_rgb8())
+            };
             let mask = if opts.masks {
                 let rel = spec
                     .mask_path
