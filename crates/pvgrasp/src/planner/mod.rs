@@ -45,6 +45,7 @@
 
 mod forces;
 mod reach;
+mod surface;
 use reach::hold_back;
 mod refine;
 
@@ -154,7 +155,11 @@ pub struct Grasp {
     pub points: Vec<usize>,
     pub contacts: Vec<Vec3>,
     pub normals: Vec<Vec3>,
-    /// Fingertip centres δ_f + fingertip radius off the surface (m).
+    /// Per contact, the fingertip's standoff along the normal (m): δ_f, or on the surface at
+    /// rest what keeps the fingertip δ_f from the whole surface (more at a crease; see
+    /// `surface::SurfaceQuery::standoff`).
+    pub standoffs: Vec<f64>,
+    /// Fingertip centres, the standoff + fingertip radius off the surface (m).
     pub fingertips: Vec<Vec3>,
     /// Palm → world, and every finger's joint positions (the hand's fingers, idle ones too).
     pub palm: Isometry3<f64>,
@@ -217,6 +222,8 @@ pub struct Planner<'h> {
     /// IK only continues from the present joints, without restarts (another branch of a
     /// finger's IK would make the forces jump between nearby grasps).
     refining: bool,
+    /// Queries on the surface at rest, built on the first step there.
+    rest: Option<std::sync::Arc<surface::SurfaceQuery>>,
 }
 
 impl<'h> Planner<'h> {
@@ -261,6 +268,7 @@ impl<'h> Planner<'h> {
             c_m: None,
             refined_steps: 0,
             refining: false,
+            rest: None,
         }
     }
 
@@ -318,11 +326,20 @@ impl<'h> Planner<'h> {
             LengthUnit::Metre => 1.0,
             LengthUnit::ObjectSize => rho,
         };
-        let offset = self.params.safety_distance + hand.fingertip_radius;
+        let delta = self.params.safety_distance;
+        let standoffs: Vec<f64> = match &self.rest {
+            Some(q) if q.step() == snap.step => contacts
+                .iter()
+                .zip(&normals)
+                .map(|(p, v)| q.standoff(p, v, delta))
+                .collect(),
+            _ => vec![delta; contacts.len()],
+        };
         let fingertips: Vec<Vec3> = contacts
             .iter()
             .zip(&normals)
-            .map(|(p, v)| p + v * offset)
+            .zip(&standoffs)
+            .map(|((p, v), t)| p + v * (t + hand.fingertip_radius))
             .collect();
         // the palm follows the grasp plane along the approach axis, and turns about it with the
         // contacts: by the circular mean of the angles from each finger's base to its contact
@@ -390,6 +407,7 @@ impl<'h> Planner<'h> {
             points: self.points.clone(),
             contacts,
             normals,
+            standoffs,
             fingertips,
             palm,
             joints: self.joints.clone(),
@@ -407,6 +425,9 @@ impl<'h> Planner<'h> {
     pub fn step(&mut self, snap: &Snapshot, at_rest: bool) -> Option<Termination> {
         if self.ended.is_some() {
             return self.ended;
+        }
+        if at_rest {
+            self.rest_surface(snap);
         }
         let grasp = self.evaluate(snap);
         let eps = self.params.gains.epsilon_f;
@@ -479,7 +500,8 @@ impl<'h> Planner<'h> {
         points
     }
 
-    /// After a cycle: back to the grasp of the cycle with the smallest largest ‖f'_i‖.
+    /// After a cycle: back to the grasp of the cycle with the smallest largest ‖f'_i‖, along the
+    /// cycle's grasps in reverse.
     fn settle_on_best_of_cycle(&mut self) {
         let start = self.seen.get(&self.points).copied().unwrap_or(0);
         let best = self.history[start..]
@@ -491,11 +513,30 @@ impl<'h> Planner<'h> {
             let g = self.history[k].clone();
             self.points = g.points.clone();
             self.restore(&g);
-            self.history.push(Grasp {
-                iteration: self.iterations,
-                ..g
-            });
+            // back along the way the contacts came, so that the via points do not jump across
+            // the cycle: the grasps from the one before the last down to the best
+            let iteration = self.iterations;
+            let back: Vec<Grasp> = self.history[k..self.history.len().saturating_sub(1)]
+                .iter()
+                .rev()
+                .map(|h| Grasp {
+                    iteration,
+                    ..h.clone()
+                })
+                .collect();
+            self.history.extend(back);
+            if self.history.last().is_none_or(|h| h.points != g.points) {
+                self.history.push(Grasp { iteration, ..g });
+            }
         }
+    }
+
+    /// The queries on `snap`, the surface at rest (built once).
+    fn rest_surface(&mut self, snap: &Snapshot) -> Option<std::sync::Arc<surface::SurfaceQuery>> {
+        if self.rest.as_ref().is_none_or(|q| q.step() != snap.step) {
+            self.rest = surface::SurfaceQuery::new(snap).map(std::sync::Arc::new);
+        }
+        self.rest.clone()
     }
 
     /// The final grasp (the last of the history).

@@ -18,55 +18,9 @@
 
 use super::{Grasp, Planner, Termination};
 use crate::membrane::Snapshot;
-use crate::Vec3;
-use parry3d_f64::math::Vector as PVec;
-use parry3d_f64::query::PointQueryWithLocation;
-use parry3d_f64::shape::TriMesh;
 
 /// The spacing of the refinement's grasps kept as via points (m).
 const TRAIL_SPACING: f64 = 1e-3;
-
-/// Closest points and interpolated normals on a membrane snapshot.
-struct SurfaceQuery<'a> {
-    mesh: TriMesh,
-    snap: &'a Snapshot,
-}
-
-impl<'a> SurfaceQuery<'a> {
-    fn new(snap: &'a Snapshot) -> Option<Self> {
-        let vertices = snap
-            .positions
-            .iter()
-            .map(|p| PVec::new(p.x, p.y, p.z))
-            .collect();
-        let mesh = TriMesh::new(vertices, snap.grid.triangles().to_vec()).ok()?;
-        Some(Self { mesh, snap })
-    }
-
-    /// The surface point closest to `p` (m), its interpolated outward normal and the nearest
-    /// grid point of its triangle.
-    fn project(&self, p: &Vec3) -> (Vec3, Vec3, usize) {
-        let (proj, (tri, location)) = self
-            .mesh
-            .project_local_point_and_get_location(PVec::new(p.x, p.y, p.z), false);
-        let t = self.snap.grid.triangles()[tri as usize];
-        let w = location.barycentric_coordinates().unwrap_or([1.0 / 3.0; 3]);
-        let normal: Vec3 = (0..3)
-            .map(|k| self.snap.normals[t[k] as usize] * w[k])
-            .sum();
-        let nearest = (0..3)
-            .max_by(|&a, &b| w[a].total_cmp(&w[b]))
-            .map_or(t[0], |k| t[k]) as usize;
-        let q = proj.point;
-        (
-            Vec3::new(q.x, q.y, q.z),
-            normal
-                .try_normalize(1e-12)
-                .unwrap_or(self.snap.normals[nearest]),
-            nearest,
-        )
-    }
-}
 
 impl Planner<'_> {
     /// Refines the final grid grasp on `snap` (the surface at rest); returns the steps taken.
@@ -76,7 +30,7 @@ impl Planner<'_> {
         let Some(start) = self.history.last().cloned() else {
             return 0;
         };
-        let Some(surface) = SurfaceQuery::new(snap) else {
+        let Some(surface) = self.rest_surface(snap) else {
             return 0;
         };
         // to a tenth of ε_f: the balance the grid could not reach, not just the paper's stop
