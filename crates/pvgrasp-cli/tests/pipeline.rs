@@ -223,3 +223,53 @@ fn run_over_the_corpus() {
     eprintln!("{}", lines.join("\n"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Ctrl-C (SIGINT) stops a run: exit 130, one error line, no output folder, no staging left.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_plan_leaves_nothing() {
+    let dir = temp("interrupt");
+    let views = small_views(&dir);
+    let out = dir.join("out");
+    // the paper's explicit Euler held to its 20,000-step cap (seconds of work), each step
+    // followed by a planner step
+    let slow = dir.join("slow.toml");
+    std::fs::write(
+        &slow,
+        "[membrane]\nintegrator = \"euler\"\nrest_speed = 1e-9\n",
+    )
+    .unwrap();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_pvgrasp"))
+        .args([
+            "plan",
+            s(&views),
+            "--out",
+            s(&out),
+            "--use-masks",
+            "--config",
+            s(&slow),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let result = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(130), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.starts_with("warning:")).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(lines[0].starts_with("error: interrupted"), "{err}");
+    assert!(!out.exists(), "the output folder was written");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "staging left: {leftovers:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -178,6 +178,7 @@ fn numbers(value: &toml::Value, key: String, out: &mut Vec<(String, f64)>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     #[test]
     fn the_defaults_pass_their_own_check_and_read_back() {
@@ -191,6 +192,51 @@ mod tests {
         assert_eq!(back.membrane.decay, 0.9);
         assert_eq!(back.gains.epsilon_f, 0.002);
         assert_eq!(back.planner.safety_distance, 0.02);
+    }
+
+    /// Every key of the defaults, as (table, key) pairs.
+    fn keys() -> Vec<(String, String)> {
+        let value = toml::Value::try_from(Config::default()).unwrap();
+        let mut out = Vec::new();
+        for (table, v) in value.as_table().unwrap() {
+            match v.as_table() {
+                Some(t) => out.extend(t.keys().map(|k| (table.clone(), k.clone()))),
+                None => out.push((String::new(), table.clone())),
+            }
+        }
+        out
+    }
+
+    proptest::proptest! {
+        /// Any value for any key, or any text at all: a configuration or an error, never a
+        /// panic; an accepted one passes its own check and prints as TOML that reads back.
+        #[test]
+        fn any_value_or_text_is_read_or_refused(
+            pick in 0usize..1000,
+            value in proptest::prop_oneof![
+                proptest::num::f64::ANY.prop_map(|v| format!("{v:?}")),
+                (-5i64..100_000).prop_map(|v| v.to_string()),
+                "[a-z\"\\[\\] =.0-9]{0,12}",
+                proptest::bool::ANY.prop_map(|b| b.to_string()),
+            ],
+            junk in "\\PC{0,40}",
+        ) {
+            let keys = keys();
+            let (table, key) = &keys[pick % keys.len()];
+            let text = if table.is_empty() {
+                format!("{key} = {value}\n")
+            } else {
+                format!("[{table}]\n{key} = {value}\n")
+            };
+            for text in [text, junk.to_string()] {
+                if let Ok(c) = toml::from_str::<Config>(&text) {
+                    if c.check().is_ok() {
+                        let back: Config = toml::from_str(&c.to_toml()).unwrap();
+                        prop_assert_eq!(back.to_toml(), c.to_toml());
+                    }
+                }
+            }
+        }
     }
 
     #[test]
