@@ -8,13 +8,13 @@
 //! (°), grasp plane to c_m (mm), polygon area (cm²), IK residual (mm), fingers at their reach
 //! limit, largest ‖f'_i‖ (mN), planning time (ms).
 
+mod common;
+
 use pvgrasp::capture::{capture, CaptureOptions};
 use pvgrasp::grasp::{plan_grasp, GraspOptions};
 use pvgrasp::hand::Hand;
-use pvgrasp::mesh::{builtin, load_mesh};
 use rayon::prelude::*;
 use std::f64::consts::TAU;
-use std::path::PathBuf;
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -37,19 +37,7 @@ fn main() {
             n => names.push(n.to_string()),
         }
     }
-    let corpus = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/objects");
-    if names.is_empty() {
-        let text = std::fs::read_to_string(corpus.join("objects.json"))
-            .expect("../shared/objects/objects.json (or name the objects)");
-        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        names = v["objects"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .filter(|o| o["genus0"].as_bool() == Some(true))
-            .map(|o| o["name"].as_str().unwrap().to_string())
-            .collect();
-    }
+    let names = common::object_names(names, true);
     let hand = Hand::builtin();
     let table = Some([0.0, 0.0, 1.0, 0.0]);
     let cases: Vec<(String, usize)> = names
@@ -59,10 +47,7 @@ fn main() {
     let lines: Vec<String> = cases
         .par_iter()
         .map(|(name, n)| {
-            let mesh = match name.strip_prefix("builtin:") {
-                Some(b) => builtin::by_name(b).expect("a built-in object"),
-                None => load_mesh(&corpus.join(format!("{name}.obj"))).expect("a corpus mesh"),
-            };
+            let mesh = common::mesh(name);
             let opts = CaptureOptions {
                 size,
                 ..CaptureOptions::default()

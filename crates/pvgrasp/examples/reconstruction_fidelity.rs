@@ -16,12 +16,12 @@
 //! p95, mm); area-uniform surface samples' mean distance to the true surface against the
 //! carved hull's (mm); volume against the carved hull's and the mesh's.
 
+mod common;
+
 use pvgrasp::capture::CaptureOptions;
 use pvgrasp::fidelity::evaluate;
 use pvgrasp::membrane::Integrator;
-use pvgrasp::mesh::{builtin, load_mesh};
 use pvgrasp::reconstruction::ReconstructionOptions;
-use std::path::PathBuf;
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -46,28 +46,14 @@ fn main() {
             n => names.push(n.to_string()),
         }
     }
-    let corpus = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/objects");
-    if names.is_empty() {
-        let text = std::fs::read_to_string(corpus.join("objects.json"))
-            .expect("../shared/objects/objects.json (or name the objects)");
-        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        names = v["objects"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|o| o["name"].as_str().unwrap().to_string())
-            .collect();
-    }
+    let names = common::object_names(names, false);
     println!(
         "{:>11} {:>6} {:>5} {:>6} | {:>5} {:>3} | {:>5} {:>5} | {:>5} {:>5} | {:>5} {:>5} | {:>5} {:>5}",
         "object", "steps", "conv", "ms", "deep", "inV", "Vmed", "Vp95", "Mmean", "Mp95",
         "Smean", "Hmean", "v/V", "v/M"
     );
     for name in names {
-        let mesh = match name.strip_prefix("builtin:") {
-            Some(b) => builtin::by_name(b).expect("a built-in object"),
-            None => load_mesh(&corpus.join(format!("{name}.obj"))).expect("a corpus object"),
-        };
+        let mesh = common::mesh(&name);
         let e = match evaluate(&mesh, &opts, &rec, voxel) {
             Ok(e) => e,
             Err(err) => {
