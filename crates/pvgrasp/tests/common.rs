@@ -126,3 +126,15 @@ pub fn independent_mask(
     }
     mask
 }
+
+/// The views written in `dir`, with their images and their masks.
+pub fn load_with_masks(dir: &std::path::Path) -> pvgrasp::views::Views {
+    pvgrasp::views::load(
+        dir,
+        pvgrasp::views::LoadOptions {
+            masks: true,
+            masks_only: false,
+        },
+    )
+    .unwrap()
+}

@@ -5,11 +5,12 @@
 
 mod common;
 
-use common::{builtin_meshes, corpus, corpus_meshes, independent_mask, iou, temp_dir};
+use common::{
+    builtin_meshes, corpus, corpus_meshes, independent_mask, iou, load_with_masks, temp_dir,
+};
 use pvgrasp::capture::{capture, CaptureOptions};
 use pvgrasp::mesh::Mesh;
 use pvgrasp::silhouette::{segment, SegmentOptions};
-use pvgrasp::views::{load, LoadOptions};
 use rayon::prelude::*;
 
 /// (min IoU segmented vs mask, min IoU mask vs independent projection)
@@ -17,14 +18,7 @@ fn check(name: &str, mesh: &Mesh) -> (f64, f64) {
     let dir = temp_dir(name);
     let cap = capture(mesh, &CaptureOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
     cap.write(&dir).unwrap();
-    let views = load(
-        &dir,
-        LoadOptions {
-            masks: true,
-            masks_only: false,
-        },
-    )
-    .unwrap();
+    let views = load_with_masks(&dir);
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("transforms.json")).unwrap())
             .unwrap();

@@ -8,11 +8,10 @@
 
 mod common;
 
-use common::{iou, temp_dir};
+use common::{iou, load_with_masks, temp_dir};
 use pvgrasp::capture::{capture, CaptureOptions, ImageFormat};
 use pvgrasp::mesh::builtin;
 use pvgrasp::silhouette::{segment, SegmentOptions};
-use pvgrasp::views::{load, LoadOptions};
 use rayon::prelude::*;
 
 fn min_iou(label: &str, opts: CaptureOptions) -> f64 {
@@ -26,14 +25,7 @@ fn min_iou_of(objects: &[&str], label: &str, opts: CaptureOptions) -> f64 {
             let mesh = builtin::by_name(name).unwrap();
             let dir = temp_dir(&format!("{label}-{name}"));
             capture(&mesh, &opts).unwrap().write(&dir).unwrap();
-            let views = load(
-                &dir,
-                LoadOptions {
-                    masks: true,
-                    masks_only: false,
-                },
-            )
-            .unwrap();
+            let views = load_with_masks(&dir);
             let worst = views
                 .frames
                 .iter()
