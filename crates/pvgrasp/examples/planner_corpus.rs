@@ -14,7 +14,6 @@ use pvgrasp::capture::{capture, CaptureOptions};
 use pvgrasp::grasp::{plan_grasp, GraspOptions};
 use pvgrasp::hand::Hand;
 use rayon::prelude::*;
-use std::f64::consts::TAU;
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -67,14 +66,8 @@ fn main() {
                 Err(e) => return format!("{name:>12} {n} error: {e}"),
             };
             let g = &p.grasp;
-            let worst = g
-                .forces
-                .iter()
-                .map(|f| (f.angle - TAU / *n as f64).abs().to_degrees())
-                .fold(0.0, f64::max);
-            let off = (g.center_of_mass - g.plane.centroid)
-                .dot(&g.plane.normal)
-                .abs();
+            let worst = g.largest_angle_error().to_degrees();
+            let off = g.plane_to_center_of_mass();
             format!(
                 "{name:>12} {n} {:>10} {:>4}+{:<5} {worst:6.2}° {:6.2} mm {:6.3} mm {:7.2} mN {:7.1} ms",
                 p.termination.name(),

@@ -9,7 +9,6 @@ use pvgrasp::hand::Hand;
 use pvgrasp::mesh::builtin;
 use pvgrasp::planner::{PlannerParams, Termination};
 use rayon::prelude::*;
-use std::f64::consts::TAU;
 
 const TABLE: Option<[f64; 4]> = Some([0.0, 0.0, 1.0, 0.0]);
 
@@ -26,7 +25,6 @@ fn plan(name: &str, fingers: usize, k_cm: f64) -> GraspPlan {
 /// m, polygon area in m²).
 fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
     let g = &p.grasp;
-    let n = g.contacts.len() as f64;
     assert_ne!(p.termination, Termination::IterationCap, "{label}");
     let hand = Hand::builtin();
     // on the final surface: every contact within 0.1 mm of the membrane's triangles
@@ -53,14 +51,8 @@ fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
         }
     }
     let (miss, departure) = check_trajectory(label, p, &solid);
-    let worst = g
-        .forces
-        .iter()
-        .map(|f| (f.angle - TAU / n).abs().to_degrees())
-        .fold(0.0, f64::max);
-    let off = (g.center_of_mass - g.plane.centroid)
-        .dot(&g.plane.normal)
-        .abs();
+    let worst = g.largest_angle_error().to_degrees();
+    let off = g.plane_to_center_of_mass();
     let area = g.polygon_area();
     eprintln!(
         "{label}: {} after {} steps (+{} refined), angles off by ≤ {worst:.2}°, plane {:.2} mm \

@@ -120,9 +120,7 @@ pub fn run(args: Args) -> Result<()> {
                 .iter()
                 .map(|f| format!("{:.1}", f.angle.to_degrees()))
                 .collect();
-            let off = (g.center_of_mass - g.plane.centroid)
-                .dot(&g.plane.normal)
-                .abs();
+            let off = g.plane_to_center_of_mass();
             let area = g.polygon_area();
             let t = &plan.times;
             grasp_rows.push(format!(

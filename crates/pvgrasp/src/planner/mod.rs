@@ -178,6 +178,22 @@ pub struct Grasp {
 }
 
 impl Grasp {
+    /// The distance of c_m from the grasp plane Π (m).
+    pub fn plane_to_center_of_mass(&self) -> f64 {
+        (self.center_of_mass - self.plane.centroid)
+            .dot(&self.plane.normal)
+            .abs()
+    }
+
+    /// The largest |θ_i − 2π/n_f| (rad): how far the grasp is from equilateral.
+    pub fn largest_angle_error(&self) -> f64 {
+        let slot = std::f64::consts::TAU / self.forces.len() as f64;
+        self.forces
+            .iter()
+            .map(|f| (f.angle - slot).abs())
+            .fold(0.0, f64::max)
+    }
+
     /// The area of the grasp polygon (m²): the contacts projected on the grasp plane Π, in
     /// order round c_m^Π.
     pub fn polygon_area(&self) -> f64 {

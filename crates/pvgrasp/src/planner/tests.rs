@@ -103,9 +103,7 @@ fn check_grasp(name: &str, g: &Grasp, end: Termination) -> f64 {
     sorted.sort();
     sorted.dedup();
     assert_eq!(sorted.len(), n, "{name}: contacts share a grid point");
-    (g.center_of_mass - g.plane.centroid)
-        .dot(&g.plane.normal)
-        .abs()
+    g.plane_to_center_of_mass()
 }
 
 #[test]
