@@ -19,7 +19,6 @@ use pvgrasp::hand::Hand;
 use pvgrasp::mesh::{builtin, measure, write_ply};
 use pvgrasp::silhouette::iou;
 use pvgrasp::views::{self, LoadOptions};
-use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -104,14 +103,10 @@ pub fn run(args: Args) -> Result<()> {
             (volume, steps) = (rec.volume, rec.outcome.steps);
             write_ply(&rec.surface, &case.join("surface.ply"))
                 .with_context(|| format!("{name}: cannot write surface.ply"))?;
-            let mut grasp = json!({"version": 1, "mode": "parallel"});
-            for (k, v) in grasp_blocks(&plan, &hand, &grasp_opts)
-                .as_object()
-                .expect("an object")
-            {
-                grasp[k] = v.clone();
-            }
-            write_json(&case.join("grasp.json"), &grasp)?;
+            write_json(
+                &case.join("grasp.json"),
+                &grasp_blocks(&plan, &hand, &grasp_opts),
+            )?;
             std::fs::write(case.join("trajectory.csv"), plan.trajectory.to_csv())
                 .with_context(|| format!("{name}: cannot write trajectory.csv"))?;
             let g = &plan.grasp;

@@ -104,7 +104,8 @@ pub fn plan_views(
     })
 }
 
-/// The `object`, `contacts`, `hand`, `reconstruction` and `planner` blocks of grasp.json.
+/// grasp.json's `version`, `mode`, `object`, `contacts`, `hand`, `reconstruction`, `planner`,
+/// `trajectory` and `motion` entries.
 pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value {
     let rec = &plan.reconstruction;
     let g = &plan.grasp;
@@ -135,6 +136,8 @@ pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value
     let r = palm.rotation;
     let gains = &opts.planner.gains;
     json!({
+        "version": 1,
+        "mode": plan.mode.name(),
         "object": {"center_of_mass": v(&rec.center_of_mass), "max_radius": rec.max_radius, "volume": rec.volume},
         "contacts": contacts,
         "hand": {
@@ -244,11 +247,7 @@ impl Planned<'_> {
         if outputs.dump_stages {
             dump_stages(&plan, dir)?;
         }
-        let mut grasp = json!({"version": 1, "mode": plan.mode.name()});
-        let blocks = grasp_blocks(&plan, hand, &opts);
-        for (k, value) in blocks.as_object().expect("an object") {
-            grasp[k] = value.clone();
-        }
+        let mut grasp = grasp_blocks(&plan, hand, &opts);
         let t = &plan.times;
         grasp["timing_ms"] = json!({
             "load": load_ms,
