@@ -142,6 +142,33 @@ impl Hand {
         (palm * nalgebra::Point3::from(self.fingertip(f, q))).coords
     }
 
+    /// Every finger of `fingers` reaching for its fingertip-centre target in `targets` (m,
+    /// world frame, in the same order) by IK (`ik`), the palm at `palm` (palm → world), each
+    /// from and into its entry of `joints` (one per finger of the hand). Returns the largest
+    /// residual (m) and, per finger, where its fingertip ends relative to its target (m, world
+    /// frame).
+    pub fn reach(
+        &self,
+        palm: &Isometry3<f64>,
+        fingers: &[usize],
+        targets: &[Vec3],
+        joints: &mut [DVector<f64>],
+        ik: &IkOptions,
+    ) -> (f64, Vec<Vec3>) {
+        let to_palm = palm.inverse();
+        let mut worst: f64 = 0.0;
+        let mut short = Vec::with_capacity(fingers.len());
+        for (&f, target) in fingers.iter().zip(targets) {
+            let chain = &self.fingers[f].chain;
+            let local = (to_palm * nalgebra::Point3::from(*target)).coords;
+            let sol = chain.inverse(&local, &joints[f], ik);
+            worst = worst.max(sol.residual);
+            short.push(palm.rotation * (chain.fingertip(&sol.q) - local));
+            joints[f] = sol.q;
+        }
+        (worst, short)
+    }
+
     /// The axis-aligned box (palm frame, m) of `samples` fingertip positions of finger `f` drawn
     /// uniformly over its joint ranges, seeded for repeatability.
     pub fn workspace(&self, f: usize, samples: usize) -> (Vec3, Vec3) {

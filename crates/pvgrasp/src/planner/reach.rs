@@ -56,7 +56,6 @@ impl Planner<'_> {
         joints: &[DVector<f64>],
     ) -> (Isometry3<f64>, f64, Vec<Vec3>, Vec<DVector<f64>>) {
         let palm = Isometry3::from_parts(Translation3::from(origin), self.rotation);
-        let to_palm = palm.inverse();
         let ik = IkOptions {
             tolerance: IK_TOLERANCE,
             restarts: if self.refining { 0 } else { 2 },
@@ -64,16 +63,9 @@ impl Planner<'_> {
             ..IkOptions::default()
         };
         let mut joints = joints.to_vec();
-        let mut residual: f64 = 0.0;
-        let mut short = Vec::with_capacity(self.fingers.len());
-        for (i, &f) in self.fingers.iter().enumerate() {
-            let chain = &self.hand.fingers[f].chain;
-            let target = (to_palm * nalgebra::Point3::from(fingertips[i])).coords;
-            let sol = chain.inverse(&target, &joints[f], &ik);
-            residual = residual.max(sol.residual);
-            short.push(palm.rotation * (chain.fingertip(&sol.q) - target));
-            joints[f] = sol.q;
-        }
+        let (residual, short) = self
+            .hand
+            .reach(&palm, &self.fingers, fingertips, &mut joints, &ik);
         (palm, residual, short, joints)
     }
 

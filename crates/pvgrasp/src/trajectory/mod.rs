@@ -34,7 +34,7 @@ pub mod spline;
 use crate::hand::{Hand, IkOptions};
 use crate::planner::Grasp;
 use crate::Vec3;
-use nalgebra::{DVector, Isometry3, Point3, Translation3, UnitQuaternion};
+use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion};
 use spline::{bspline, bspline_rotation, quintic};
 
 /// The trajectory generator's parameters.
@@ -330,22 +330,18 @@ impl<'h> TrajectoryGenerator<'h> {
             restarts: 2,
             ..IkOptions::default()
         };
-        let r = self.hand.fingertip_radius;
         // the worst residual and the fingers' mean shortfall (world frame) with the palm at `at`
+        let centres = self.centres(&last.contacts, &last.normals);
         let reach = |at: &Vec3| {
             let palm = Isometry3::from_parts(Translation3::from(*at), rotation);
-            let to_palm = palm.inverse();
-            let mut worst: f64 = 0.0;
-            let mut mean = Vec3::zeros();
-            for (i, &f) in self.fingers.iter().enumerate() {
-                let chain = &self.hand.fingers[f].chain;
-                let centre = last.contacts[i] + last.normals[i] * r;
-                let target = (to_palm * Point3::from(centre)).coords;
-                let sol = chain.inverse(&target, &self.joints[f], &ik);
-                worst = worst.max(sol.residual);
-                mean += palm.rotation * (chain.fingertip(&sol.q) - target);
-            }
-            (worst, mean / self.fingers.len() as f64)
+            let mut joints = self.joints.clone();
+            let (worst, short) = self
+                .hand
+                .reach(&palm, &self.fingers, &centres, &mut joints, &ik);
+            (
+                worst,
+                short.iter().sum::<Vec3>() / self.fingers.len() as f64,
+            )
         };
         let start = last.palm.translation.vector;
         let mut at = start;
@@ -368,6 +364,13 @@ impl<'h> TrajectoryGenerator<'h> {
             Isometry3::from_parts(Translation3::from(at), rotation),
             worst,
         )
+    }
+
+    /// The fingertip centres on touch points `points` (m) with outward normals `normals`: the
+    /// fingertip radius off them.
+    fn centres(&self, points: &[Vec3], normals: &[Vec3]) -> Vec<Vec3> {
+        let r = self.hand.fingertip_radius;
+        points.iter().zip(normals).map(|(p, v)| p + v * r).collect()
     }
 
     /// Generates every segment whose four control points are known.
@@ -437,7 +440,6 @@ impl<'h> TrajectoryGenerator<'h> {
         offset: f64,
         palm: Isometry3<f64>,
     ) -> TrajectorySample {
-        let to_palm = palm.inverse();
         // from the previous sample only (a restart could jump to another branch), but for the
         // first sample, which starts from the joints given
         let ik = IkOptions {
@@ -445,18 +447,16 @@ impl<'h> TrajectoryGenerator<'h> {
             max_step: 0.05,
             ..IkOptions::default()
         };
-        let r = self.hand.fingertip_radius;
-        let mut joints = Vec::with_capacity(self.fingers.len());
-        for (i, &f) in self.fingers.iter().enumerate() {
-            let centre = points[i] + normals[i] * r;
-            let target = (to_palm * Point3::from(centre)).coords;
-            let sol = self.hand.fingers[f]
-                .chain
-                .inverse(&target, &self.joints[f], &ik);
-            self.max_residual = self.max_residual.max(sol.residual);
-            self.joints[f] = sol.q.clone();
-            joints.push(sol.q);
-        }
+        let centres = self.centres(&points, &normals);
+        let (worst, _) = self
+            .hand
+            .reach(&palm, &self.fingers, &centres, &mut self.joints, &ik);
+        self.max_residual = self.max_residual.max(worst);
+        let joints = self
+            .fingers
+            .iter()
+            .map(|&f| self.joints[f].clone())
+            .collect();
         // segment j's newest control point, j + 3, is via point j + 1 (the first via point is
         // taken three times); the final point's copies are not via points
         let via = (self.next_segment + 1).min(self.vias.saturating_sub(1));
