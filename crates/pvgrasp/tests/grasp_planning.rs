@@ -21,9 +21,10 @@ fn plan(name: &str, fingers: usize, k_cm: f64) -> GraspPlan {
     plan_grasp(&views, TABLE, &Hand::builtin(), &opts).unwrap()
 }
 
-/// Checks the final grasp; returns (largest angle error in degrees, plane distance to c_m in
-/// m, polygon area in m²).
-fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
+/// Checks the final grasp and its trajectory; returns (largest angle error in degrees, plane
+/// distance to c_m in m, polygon area in m², the largest joint change between two samples of
+/// the trajectory in rad).
+fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64, f64) {
     let g = &p.grasp;
     assert_ne!(p.termination, Termination::IterationCap, "{label}");
     let hand = Hand::builtin();
@@ -50,7 +51,12 @@ fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
             );
         }
     }
-    let (miss, departure) = check_trajectory(label, p, &solid);
+    let (miss, departure, jump, duration) = check_trajectory(label, p, &solid);
+    assert!(
+        departure <= 2e-3,
+        "{label}: the settled approach is {departure} m off δ_f"
+    );
+    assert!(miss <= 1e-3, "{label}: the closed hand misses by {miss} m");
     let worst = g.largest_angle_error().to_degrees();
     let off = g.plane_to_center_of_mass();
     let area = g.polygon_area();
@@ -58,7 +64,7 @@ fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
         "{label}: {} after {} steps (+{} refined), angles off by ≤ {worst:.2}°, plane {:.2} mm \
          from c_m (at z {:.1} mm, c_m at {:.1} mm), area {:.2} cm², IK residual {:.3} mm, \
          planning {:.1} ms; closed hand off its contacts by {:.2} mm, settled approach off δ_f \
-         by {:.2} mm",
+         by {:.2} mm, largest joint step {jump:.2} rad, approach {duration:.1} s",
         p.termination.name(),
         p.iterations,
         p.refined_steps,
@@ -71,15 +77,20 @@ fn check(label: &str, p: &GraspPlan) -> (f64, f64, f64) {
         miss * 1e3,
         departure * 1e3
     );
-    (worst, off, area)
+    (worst, off, area, jump)
 }
 
 /// The trajectory (§VI): it ends on the contacts, every sample within the joint limits.
-/// Returns the two measures issue 6 leaves open (printed, not asserted): the closed hand's
-/// largest miss of a contact (m; its fingertip sphere on the contact), and the settled approach
-/// samples' largest departure from δ_f off the final surface (m) — those from 10 via points
-/// after the planner reaches the surface at rest (the low-pass filter settled) to the closing.
-fn check_trajectory(label: &str, p: &GraspPlan, solid: &pvgrasp::mesh::Solid) -> (f64, f64) {
+/// Returns the closed hand's largest miss of a contact (m; its fingertip sphere on the
+/// contact), the settled approach samples' largest departure from δ_f off the final surface
+/// (m) — those from 10 via points after the planner reaches the surface at rest to the
+/// closing —, the largest change of a joint between two samples (rad) and the approach's
+/// duration (s).
+fn check_trajectory(
+    label: &str,
+    p: &GraspPlan,
+    solid: &pvgrasp::mesh::Solid,
+) -> (f64, f64, f64, f64) {
     let hand = Hand::builtin();
     let t = &p.trajectory;
     let last = t.samples.last().unwrap();
@@ -112,7 +123,17 @@ fn check_trajectory(label: &str, p: &GraspPlan, solid: &pvgrasp::mesh::Solid) ->
             }
         }
     }
-    (miss, departure)
+    let jump = t
+        .samples
+        .windows(2)
+        .flat_map(|w| {
+            w[0].joints
+                .iter()
+                .zip(&w[1].joints)
+                .flat_map(|(a, b)| (a - b).iter().map(|d| d.abs()).collect::<Vec<_>>())
+        })
+        .fold(0.0, f64::max);
+    (miss, departure, jump, t.closing_start)
 }
 
 #[test]
@@ -134,8 +155,9 @@ fn the_papers_teddy_and_bottle_grasps() {
             )
         })
         .collect();
-    for (label, (worst, off, _)) in &results {
+    for (label, (worst, off, _, jump)) in &results {
         assert!(*worst <= 3.0, "{label}: not equilateral ({worst}°)");
+        assert!(*jump <= 0.25, "{label}: a joint steps {jump} rad");
         if label.ends_with("k_cm = 1") {
             assert!(*off <= 2e-3, "{label}: the plane is {off} m from c_m");
         }
@@ -161,8 +183,10 @@ fn the_papers_teddy_and_bottle_grasps() {
 mod common;
 
 /// Every genus-0 corpus object, captured at 640x480: three and four fingers. Every final
-/// contact on the final surface and reached within the joint limits (IK residual ≤ 1 mm, in
-/// `check`); the planner converged on at least 98% of the runs (on the others the area force
+/// contact on the final surface and reached within the joint limits (IK residual ≤ 1 mm), the
+/// approach δ_f ± 2 mm off the surface at rest and the closed hand on the contacts within 1 mm
+/// (in `check`); at least 90% of the trajectories without a joint stepping more than 0.25 rad
+/// between two samples; the planner converged on at least 98% of the runs (on the others the area force
 /// pushes the contacts against the hand's reach and the refinement stalls there; the runs
 /// are printed).
 #[test]
@@ -170,7 +194,7 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
     let Some(dir) = common::corpus() else { return };
     let objects = common::corpus_meshes(&dir, |_, genus0| genus0);
     let hand = Hand::builtin();
-    let runs: Vec<(String, Termination)> = objects
+    let runs: Vec<(String, Termination, f64)> = objects
         .par_iter()
         .flat_map_iter(|(name, mesh)| {
             let opts = CaptureOptions {
@@ -183,16 +207,33 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
             [3usize, 4].into_iter().map(move |n| {
                 let p = plan_grasp(&views, TABLE, hand, &GraspOptions::with_fingers(n))
                     .unwrap_or_else(|e| panic!("{name}, {n} fingers: {e}"));
-                check(&format!("{name}, {n} fingers"), &p);
-                (format!("{name}, {n} fingers"), p.termination)
+                let (_, _, _, jump) = check(&format!("{name}, {n} fingers"), &p);
+                (format!("{name}, {n} fingers"), p.termination, jump)
             })
         })
         .collect();
     let open: Vec<&String> = runs
         .iter()
-        .filter(|(_, t)| *t != Termination::Converged)
-        .map(|(label, _)| label)
+        .filter(|(_, t, _)| *t != Termination::Converged)
+        .map(|(label, _, _)| label)
         .collect();
+    // a joint stepping more than 0.25 rad between two samples: the finger changed branch
+    let jumps: Vec<&String> = runs
+        .iter()
+        .filter(|(_, _, jump)| *jump > 0.25)
+        .map(|(label, _, _)| label)
+        .collect();
+    eprintln!(
+        "{} of {} trajectories keep every joint step within 0.25 rad; not: {jumps:?}",
+        runs.len() - jumps.len(),
+        runs.len()
+    );
+    assert!(
+        jumps.len() * 10 <= runs.len(),
+        "{} of {} trajectories change branch: {jumps:?}",
+        jumps.len(),
+        runs.len()
+    );
     eprintln!(
         "{} of {} runs converged; not: {open:?}",
         runs.len() - open.len(),

@@ -210,6 +210,9 @@ fn plan_serial(
     };
     let t3 = Instant::now();
     let mut gen = generator(hand, &hp, opts);
+    if let Some(q) = planner.surface_at_rest() {
+        gen.hold_on(q);
+    }
     for g in planner.history() {
         gen.push(g);
     }

@@ -10,12 +10,13 @@ use super::{
 use crate::camera::Camera;
 use crate::hand::{preshape_hand, Hand, HandPreshape};
 use crate::membrane::{Membrane, Snapshot};
-use crate::planner::{Grasp, Planner};
+use crate::planner::{Grasp, Planner, SurfaceQuery};
 use crate::preshape::{Ellipsoid, Preshape};
 use crate::reconstruction::{reconstruct_observed, Observer};
 use crate::silhouette::Silhouette;
 use crate::trajectory::Trajectory;
 use crossbeam_channel::{bounded, Receiver, Sender};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// What the membrane's thread publishes.
@@ -29,6 +30,8 @@ enum Published {
 /// What the planner's thread passes on to the trajectory's.
 enum Via {
     Begin(HandPreshape),
+    /// The surface at rest, once the planner has it (before the grasps planned on it).
+    Rest(Arc<SurfaceQuery>),
     Grasp(Grasp),
 }
 
@@ -87,7 +90,14 @@ fn run_planner(
     let mut planner = Planner::new(hand, &hp, &first, table, opts.planner.clone());
     let mut work = Duration::ZERO;
     let mut sent = 0;
+    let mut rest_sent = false;
     let mut forward = |planner: &Planner| {
+        if !rest_sent {
+            if let Some(q) = planner.surface_at_rest() {
+                let _ = tx.send(Via::Rest(q));
+                rest_sent = true;
+            }
+        }
         for g in &planner.history()[sent..] {
             let _ = tx.send(Via::Grasp(g.clone()));
         }
@@ -147,12 +157,16 @@ fn run_trajectory(
     let mut work = Duration::ZERO;
     let mut last = None;
     for message in rx.iter() {
-        if let Via::Grasp(g) = message {
-            let t = Instant::now();
-            gen.push(&g);
-            work += t.elapsed();
-            last = Some(g);
+        let t = Instant::now();
+        match message {
+            Via::Grasp(g) => {
+                gen.push(&g);
+                last = Some(g);
+            }
+            Via::Rest(q) => gen.hold_on(q),
+            Via::Begin(_) => {}
         }
+        work += t.elapsed();
     }
     let t = Instant::now();
     let trajectory = gen.finish(&last?);

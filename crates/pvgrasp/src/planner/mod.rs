@@ -47,6 +47,7 @@ mod forces;
 mod reach;
 mod surface;
 use reach::hold_back;
+pub use surface::{Closest, SurfaceQuery};
 mod refine;
 
 pub use forces::{angle_about, contact_forces, ContactForces, Gains, GraspPlane};
@@ -552,6 +553,12 @@ impl<'h> Planner<'h> {
         if self.rest.as_ref().is_none_or(|q| q.step() != snap.step) {
             self.rest = surface::SurfaceQuery::new(snap).map(std::sync::Arc::new);
         }
+        self.rest.clone()
+    }
+
+    /// The queries on the surface at rest, once the planner has stepped on it (the trajectory
+    /// generator holds its samples there at δ_f, see `TrajectoryGenerator::hold_on`).
+    pub fn surface_at_rest(&self) -> Option<std::sync::Arc<SurfaceQuery>> {
         self.rest.clone()
     }
 

@@ -60,7 +60,8 @@ impl Planner<'_> {
                 if len > self.params.refine_max_step {
                     d *= self.params.refine_max_step / len;
                 }
-                let (q, n, k) = surface.project(&(p + d));
+                let c = surface.project(&(p + d));
+                let (q, n, k) = (c.point, c.normal, c.nearest);
                 contacts.push(q);
                 normals.push(n);
                 points.push(k);

@@ -6,22 +6,41 @@ use crate::membrane::Snapshot;
 use crate::Vec3;
 use parry3d_f64::math::Vector as PVec;
 use parry3d_f64::query::{PointQuery, PointQueryWithLocation};
-use parry3d_f64::shape::TriMesh;
+use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+
+/// The surface point closest to a point, from [`SurfaceQuery::project`].
+#[derive(Clone, Copy, Debug)]
+pub struct Closest {
+    /// The closest point (m) and the outward normal interpolated there.
+    pub point: Vec3,
+    pub normal: Vec3,
+    /// The grid point of its triangle with the largest barycentric weight.
+    pub nearest: usize,
+    /// Whether the point queried is inside the surface (by the triangles' pseudo-normals,
+    /// which unlike the interpolated normal are right at every edge and vertex).
+    pub inside: bool,
+}
 
 /// Closest points, interpolated normals and distances on a membrane snapshot.
-pub(super) struct SurfaceQuery {
+pub struct SurfaceQuery {
     mesh: TriMesh,
     snap: Snapshot,
 }
 
 impl SurfaceQuery {
-    pub(super) fn new(snap: &Snapshot) -> Option<Self> {
+    /// The queries on `snap`; `None` when its triangles do not make a mesh.
+    pub fn new(snap: &Snapshot) -> Option<Self> {
         let vertices = snap
             .positions
             .iter()
             .map(|p| PVec::new(p.x, p.y, p.z))
             .collect();
-        let mesh = TriMesh::new(vertices, snap.grid.triangles().to_vec()).ok()?;
+        let mesh = TriMesh::with_flags(
+            vertices,
+            snap.grid.triangles().to_vec(),
+            TriMeshFlags::ORIENTED,
+        )
+        .ok()?;
         Some(Self {
             mesh,
             snap: snap.clone(),
@@ -29,13 +48,12 @@ impl SurfaceQuery {
     }
 
     /// The membrane step of the snapshot queried.
-    pub(super) fn step(&self) -> usize {
+    pub fn step(&self) -> usize {
         self.snap.step
     }
 
-    /// The surface point closest to `p` (m), its interpolated outward normal and the nearest
-    /// grid point of its triangle.
-    pub(super) fn project(&self, p: &Vec3) -> (Vec3, Vec3, usize) {
+    /// The surface point closest to `p` (m).
+    pub fn project(&self, p: &Vec3) -> Closest {
         let (proj, (tri, location)) = self
             .mesh
             .project_local_point_and_get_location(PVec::new(p.x, p.y, p.z), false);
@@ -48,26 +66,29 @@ impl SurfaceQuery {
             .max_by(|&a, &b| w[a].total_cmp(&w[b]))
             .map_or(t[0], |k| t[k]) as usize;
         let q = proj.point;
-        (
-            Vec3::new(q.x, q.y, q.z),
-            normal
+        Closest {
+            point: Vec3::new(q.x, q.y, q.z),
+            normal: normal
                 .try_normalize(1e-12)
                 .unwrap_or(self.snap.normals[nearest]),
             nearest,
-        )
+            inside: proj.is_inside,
+        }
     }
 
-    /// The distance from `p` to the surface (m).
-    fn distance(&self, p: &Vec3) -> f64 {
+    /// The distance from `p` to the surface (m), inside or out.
+    pub fn distance(&self, p: &Vec3) -> f64 {
+        // with pseudo-normals parry gives the distance of an inside point negative
         self.mesh
             .distance_to_local_point(PVec::new(p.x, p.y, p.z), false)
+            .abs()
     }
 
     /// The offset t ≥ `delta` (m) along the unit normal `v` at the surface point `p` at which
     /// p + t v is `delta` from the whole surface: `delta` where the surface is smooth, more at
     /// a crease (there the point `delta` along the averaged normal comes nearer the faces
     /// beside it), at most 2 `delta`; to 0.1 mm.
-    pub(super) fn standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> f64 {
+    pub fn standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> f64 {
         let short = |t: f64| self.distance(&(p + v * t)) < delta - 1e-4;
         if !short(delta) {
             return delta;

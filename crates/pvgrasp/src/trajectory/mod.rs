@@ -20,22 +20,41 @@
 //!   arrives: the paper's one-step delay. The first control point and the final via point
 //!   (unfiltered) are each taken three times, so that the path starts at rest on the first via
 //!   point and ends at rest exactly on the final configuration.
-//! - The closing: the offset goes from δ_f to 0 along the final normals by the quintic blend
-//!   (at rest at both ends, so speed and acceleration stay continuous at the join).
+//! - On the surface at rest ([`TrajectoryGenerator::hold_on`]): the spline cuts the corners
+//!   between the planner's grid jumps and lags behind them, so each sample's touch point is put
+//!   back into the shell δ_f ± `offset_tolerance` (0.5 mm) round the surface — moved along the
+//!   line from its closest surface point, its distance clamped into the shell. The clamp is
+//!   continuous and leaves the points already in the shell (the via points) where they are;
+//!   at a crease of the surface it is where the speed stays continuous but the acceleration may
+//!   jump. `hold_offset = false` turns it off (the spline alone, as the paper).
+//! - The closing: the touch points go from where the approach ended (δ_f along the final
+//!   normals, or its point in the shell) to the contacts by the quintic blend (at rest at both
+//!   ends, so speed and acceleration stay continuous at the join).
 //! - Joints: every sample's fingertip centre (touch point + fingertip radius along v_i) by each
-//!   finger's IK, warm-started from the previous sample, within the joint limits; the palm
-//!   follows the smoothed palm poses.
-//! - Timing: one segment takes Δ = `step_time`, stretched (uniformly, which keeps the path C²
-//!   in time) until no joint moves faster than its velocity limit and no fingertip faster than
-//!   `max_fingertip_speed`; the closing takes `closing_time`, stretched the same way.
+//!   finger's IK, warm-started from the previous sample, within the joint limits, and where
+//!   that misses or jumps, the solution nearest the previous sample's among a few more starts
+//!   (`follow`); the palm follows the smoothed palm poses.
+//! - Timing: a segment takes Δ = `step_time`, or longer where that would move a joint faster
+//!   than its velocity limit or a fingertip faster than `max_fingertip_speed`. The time per
+//!   unit of spline parameter is a cubic B-spline whose control values are the largest of those
+//!   times within two segments: never below what a segment needs, and C² itself, so the path
+//!   stays C² in time (a uniform stretch by the slowest segment, as before, made a few
+//!   trajectories last minutes for one slow joint). The closing takes `closing_time`,
+//!   stretched uniformly the same way.
 
+mod follow;
 pub mod spline;
 
 use crate::hand::{Hand, IkOptions};
-use crate::planner::Grasp;
+use crate::planner::{Grasp, SurfaceQuery};
 use crate::Vec3;
+use follow::follow;
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion};
 use spline::{bspline, bspline_rotation, quintic};
+use std::sync::Arc;
+
+/// A fingertip within this of its target reaches it (m): the planner's `reach_tolerance`.
+const REACH: f64 = 1e-3;
 
 /// The trajectory generator's parameters.
 #[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
@@ -54,6 +73,10 @@ pub struct TrajectoryParams {
     pub closing_samples: usize,
     /// The fastest a fingertip may move (m/s).
     pub max_fingertip_speed: f64,
+    /// On the surface at rest, hold the touch points within `offset_tolerance` (m) of δ_f off
+    /// the surface (false: the paper's spline alone). See the module docs.
+    pub hold_offset: bool,
+    pub offset_tolerance: f64,
 }
 
 impl Default for TrajectoryParams {
@@ -65,6 +88,8 @@ impl Default for TrajectoryParams {
             closing_time: 1.0,
             closing_samples: 25,
             max_fingertip_speed: 0.1,
+            hold_offset: true,
+            offset_tolerance: 5e-4,
         }
     }
 }
@@ -94,7 +119,7 @@ pub struct Trajectory {
     /// The grasping fingers (indices into the hand's fingers), in contact order.
     pub fingers: Vec<usize>,
     pub samples: Vec<TrajectorySample>,
-    /// When the closing phase starts (s), and the segment time Δ used (s).
+    /// When the closing phase starts (s), and the longest segment time used (s).
     pub closing_start: f64,
     pub step_time: f64,
     /// The largest IK residual of a fingertip over all samples (m).
@@ -208,6 +233,9 @@ pub struct TrajectoryGenerator<'h> {
     /// Warm starts of every finger of the hand (idle ones too).
     joints: Vec<DVector<f64>>,
     max_residual: f64,
+    /// The surface at rest the samples are held δ_f off, once known, and the spline parameter
+    /// (segments) from which the hold ramps in.
+    surface: Option<(Arc<SurfaceQuery>, f64)>,
 }
 
 impl<'h> TrajectoryGenerator<'h> {
@@ -233,12 +261,57 @@ impl<'h> TrajectoryGenerator<'h> {
             vias: 0,
             joints: joints.to_vec(),
             max_residual: 0.0,
+            surface: None,
         }
     }
 
     /// The B-spline segments generated so far: after k via points, k − 1 (the one-step delay).
     pub fn segments(&self) -> usize {
         self.next_segment
+    }
+
+    /// Holds the samples δ_f ± `offset_tolerance` off `surface`, the surface at rest, from the
+    /// next via point on (see the module docs): the hold ramps in by the quintic blend over the
+    /// three segments that mix the via points before it with those after, so the path stays
+    /// continuous.
+    pub fn hold_on(&mut self, surface: Arc<SurfaceQuery>) {
+        let from = self.control.len() as f64 - 3.0;
+        self.surface = Some((surface, from));
+    }
+
+    /// `x` (m), the sample at spline parameter `u` with normal `normal`, put into the shell
+    /// δ_f ± `offset_tolerance` round the surface at rest, by the hold's ramp at `u`; `x`
+    /// itself when no surface is held. Outside, along the line from its closest surface point;
+    /// inside, first out along the interpolated normal there, then the same from that point.
+    fn to_shell(&self, x: Vec3, normal: &Vec3, u: f64) -> Vec3 {
+        let Some((q, from)) = self.surface.as_ref().filter(|_| self.params.hold_offset) else {
+            return x;
+        };
+        let weight = quintic(((u - from) / 3.0).clamp(0.0, 1.0));
+        if weight <= 0.0 {
+            return x;
+        }
+        let (lo, hi) = (
+            self.safety_distance - self.params.offset_tolerance,
+            self.safety_distance + self.params.offset_tolerance,
+        );
+        let mut y = x;
+        for _ in 0..2 {
+            let c = q.project(&y);
+            let away = y - c.point;
+            // inside by the surface's pseudo-normals, unless the sample is on its own normal's
+            // side (where the membrane folds over itself the pseudo-normals can say inside of a
+            // point well outside)
+            let inside = c.inside && away.dot(normal) <= 0.0;
+            let d = away.norm();
+            if inside || d <= 1e-9 {
+                y = c.point + c.normal * lo;
+                continue;
+            }
+            y = c.point + away * (d.clamp(lo, hi) / d);
+            break;
+        }
+        x + (y - x) * weight
     }
 
     /// Takes the planner's next grasp (a via point) and generates the segments it completes.
@@ -270,7 +343,14 @@ impl<'h> TrajectoryGenerator<'h> {
         if self.filtered.is_none() {
             self.push(last);
         }
-        let end = Control::of(last);
+        let mut end = Control::of(last);
+        end.touch = end
+            .touch
+            .into_iter()
+            .zip(&end.normals)
+            .map(|(x, v)| self.to_shell(x, v, f64::INFINITY))
+            .collect();
+        let approached = end.touch.clone();
         self.control.extend([end.clone(), end.clone(), end]);
         self.emit();
         // the final point itself, where the last segment ends
@@ -287,9 +367,8 @@ impl<'h> TrajectoryGenerator<'h> {
                 let points: Vec<Vec3> = last
                     .contacts
                     .iter()
-                    .zip(&last.normals)
-                    .zip(&last.standoffs)
-                    .map(|((p, v), t)| p + v * (t * share))
+                    .zip(&approached)
+                    .map(|(p, a)| p + (a - p) * share)
                     .collect();
                 let blend = quintic(tau);
                 let at = last.palm.translation.vector
@@ -326,8 +405,11 @@ impl<'h> TrajectoryGenerator<'h> {
     /// The palm with rotation `rotation` moved against the fingers' mean shortfall (see
     /// `closing_palm`), and its worst finger's residual (m).
     fn closing_shift(&self, last: &Grasp, rotation: UnitQuaternion<f64>) -> (Isometry3<f64>, f64) {
+        // from the approach's last joints only: a restart would find a palm the fingers reach
+        // only by changing branch during the closing
         let ik = IkOptions {
-            restarts: 2,
+            restarts: 0,
+            max_step: 0.05,
             ..IkOptions::default()
         };
         // the worst residual and the fingers' mean shortfall (world frame) with the palm at `at`
@@ -393,9 +475,17 @@ impl<'h> TrajectoryGenerator<'h> {
     fn sample_segment(&mut self, j: usize, s: f64) -> TrajectorySample {
         let c = &self.control[j..j + 4];
         let n = self.fingers.len();
+        let normals: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let v = c.iter().map(|x| &x.normals[i]).collect::<Vec<_>>();
+                bspline([v[0], v[1], v[2], v[3]], s)
+                    .try_normalize(1e-12)
+                    .unwrap_or(c[3].normals[i])
+            })
+            .collect();
         let points: Vec<Vec3> = (0..n)
             .map(|i| {
-                bspline(
+                let x = bspline(
                     [
                         &c[0].touch[i],
                         &c[1].touch[i],
@@ -403,15 +493,8 @@ impl<'h> TrajectoryGenerator<'h> {
                         &c[3].touch[i],
                     ],
                     s,
-                )
-            })
-            .collect();
-        let normals: Vec<Vec3> = (0..n)
-            .map(|i| {
-                let v = c.iter().map(|x| &x.normals[i]).collect::<Vec<_>>();
-                bspline([v[0], v[1], v[2], v[3]], s)
-                    .try_normalize(1e-12)
-                    .unwrap_or(c[3].normals[i])
+                );
+                self.to_shell(x, &normals[i], j as f64 + s)
             })
             .collect();
         let at = bspline(
@@ -440,17 +523,23 @@ impl<'h> TrajectoryGenerator<'h> {
         offset: f64,
         palm: Isometry3<f64>,
     ) -> TrajectorySample {
-        // from the previous sample only (a restart could jump to another branch), but for the
-        // first sample, which starts from the joints given
+        // from the previous sample (see `follow`), the first from the joints given
         let ik = IkOptions {
-            restarts: if self.approach.is_empty() { 2 } else { 0 },
+            restarts: 2,
             max_step: 0.05,
+            tolerance: 1e-4,
             ..IkOptions::default()
         };
         let centres = self.centres(&points, &normals);
-        let (worst, _) = self
-            .hand
-            .reach(&palm, &self.fingers, &centres, &mut self.joints, &ik);
+        let to_palm = palm.inverse();
+        let mut worst: f64 = 0.0;
+        for (&f, centre) in self.fingers.iter().zip(&centres) {
+            let chain = &self.hand.fingers[f].chain;
+            let local = (to_palm * nalgebra::Point3::from(*centre)).coords;
+            let sol = follow(chain, &local, &self.joints[f], &ik, REACH);
+            worst = worst.max(sol.residual);
+            self.joints[f] = sol.q;
+        }
         self.max_residual = self.max_residual.max(worst);
         let joints = self
             .fingers
@@ -498,22 +587,42 @@ impl<'h> TrajectoryGenerator<'h> {
     /// Times the approach samples and the closing samples (see the module docs).
     fn time(self, closing: Vec<TrajectorySample>) -> Trajectory {
         let du = 1.0 / self.params.samples_per_step.max(1) as f64;
-        let step_time = self.params.step_time.max(
-            self.time_needed(
-                self.approach
-                    .windows(2)
-                    .map(|w| (&w[0].sample, &w[1].sample)),
-                du,
-            ),
-        );
-        let mut samples: Vec<TrajectorySample> = self
-            .approach
-            .iter()
-            .map(|p| TrajectorySample {
-                t: p.u * step_time,
-                ..p.sample.clone()
+        // each segment's own time: Δ, or what its samples' speeds need
+        let segments = self.approach.last().map_or(0, |p| p.u.floor() as usize + 1);
+        let mut own = vec![self.params.step_time; segments];
+        for w in self.approach.windows(2) {
+            let j = w[0].u.floor() as usize;
+            let need = self.time_needed(std::iter::once((&w[0].sample, &w[1].sample)), du);
+            own[j] = own[j].max(need);
+        }
+        // the time per unit of parameter: a cubic B-spline whose control values are the largest
+        // own times within two segments, so that it is nowhere below a segment's own
+        let control: Vec<f64> = (0..segments)
+            .map(|j| {
+                own[j.saturating_sub(2)..(j + 3).min(segments)]
+                    .iter()
+                    .fold(0.0, |a: f64, &b| a.max(b))
             })
             .collect();
+        let rate = |u: f64| {
+            let j = (u.floor().max(0.0) as usize).min(segments.saturating_sub(1));
+            let at = |k: isize| control[(j as isize + k).clamp(0, segments as isize - 1) as usize];
+            let w = spline::bspline_weights((u - j as f64).clamp(0.0, 1.0));
+            w[0] * at(-1) + w[1] * at(0) + w[2] * at(1) + w[3] * at(2)
+        };
+        let mut samples: Vec<TrajectorySample> = Vec::with_capacity(self.approach.len());
+        let mut t = 0.0;
+        for (k, p) in self.approach.iter().enumerate() {
+            if k > 0 {
+                let before = self.approach[k - 1].u;
+                t += (p.u - before) * 0.5 * (rate(before) + rate(p.u));
+            }
+            samples.push(TrajectorySample {
+                t,
+                ..p.sample.clone()
+            });
+        }
+        let step_time = own.iter().fold(self.params.step_time, |a, &b| a.max(b));
         let closing_start = samples.last().map_or(0.0, |s| s.t);
         let dtau = 1.0 / closing.len().max(1) as f64;
         let joined: Vec<&TrajectorySample> = samples.last().into_iter().chain(&closing).collect();

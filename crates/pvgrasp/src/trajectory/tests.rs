@@ -4,6 +4,7 @@ use crate::membrane::{Membrane, MembraneParams};
 use crate::planner::{Planner, PlannerParams};
 use crate::preshape::Ellipsoid;
 use nalgebra::Matrix3;
+use std::sync::Arc;
 
 const CENTRE: Vec3 = Vec3::new(0.0, 0.0, 0.05);
 const RADIUS: f64 = 0.04;
@@ -155,4 +156,57 @@ fn the_csv_has_a_row_per_sample_and_finger_ending_on_the_contacts() {
         let p = Vec3::new(row[2], row[3], row[4]);
         assert!((p - last.contacts[i]).norm() < 2e-6);
     }
+}
+
+/// The touch points' largest departure from δ_f off `snap`'s surface over the approach samples
+/// from the third via point on (m), with the via points the hand preshape's contacts on a
+/// sphere turned about its axis by 30° at each step, held on that surface or not.
+fn departure_on_turning_vias(hold: bool) -> f64 {
+    let e = Ellipsoid {
+        centre: CENTRE,
+        axes: Matrix3::from_columns(&[Vec3::z(), Vec3::x(), Vec3::y()]),
+        semi_axes: Vec3::repeat(RADIUS),
+    };
+    let snap = Membrane::on_ellipsoid(&e, MembraneParams::default()).snapshot();
+    let hand = Hand::builtin();
+    let fingers = [0, 1, 2];
+    let pre = preshape_hand(&hand, &e, &fingers, None, &Default::default()).unwrap();
+    let delta = PlannerParams::default().safety_distance;
+    let params = TrajectoryParams {
+        hold_offset: hold,
+        ..TrajectoryParams::default()
+    };
+    let mut gen = TrajectoryGenerator::new(&hand, &fingers, &pre.joints, delta, params);
+    let query = Arc::new(SurfaceQuery::new(&snap).unwrap());
+    gen.hold_on(query.clone());
+    for k in 0..6 {
+        let turn =
+            nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), (30.0 * k as f64).to_radians());
+        let contacts: Vec<Vec3> = pre
+            .contacts
+            .iter()
+            .map(|p| CENTRE + turn * (p - CENTRE))
+            .collect();
+        let normals: Vec<Vec3> = contacts.iter().map(|p| (p - CENTRE).normalize()).collect();
+        gen.push_pose(&contacts, &normals, &pre.palm);
+    }
+    // the end: the planner's final grasp on the sphere (elsewhere: the path to it crosses the
+    // sphere, which the hold puts back outside)
+    let (_, history, _) = sphere_trajectory(&fingers);
+    let traj = gen.finish(history.last().unwrap());
+    traj.samples
+        .iter()
+        .filter(|s| s.t < traj.closing_start && s.via >= 3 && s.via < 6)
+        .flat_map(|s| s.points.iter().map(|p| (query.distance(p) - delta).abs()))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn on_the_surface_at_rest_the_approach_is_held_at_delta_f() {
+    // 30° turns of a point 6 cm from the centre: the spline cuts the corners by millimetres
+    let free = departure_on_turning_vias(false);
+    let held = departure_on_turning_vias(true);
+    assert!(free > 2e-3, "the spline alone departs by {free} m");
+    let tol = TrajectoryParams::default().offset_tolerance;
+    assert!(held <= tol + 1e-9, "held, the approach departs by {held} m");
 }
