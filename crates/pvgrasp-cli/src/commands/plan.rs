@@ -175,6 +175,7 @@ pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value
         "motion": {
             "duration_s": plan.trajectory.samples.last().map_or(0.0, |s| s.t),
             "closing_start_s": plan.trajectory.closing_start,
+            "held_from_s": plan.trajectory.held_from,
             "step_time_s": plan.trajectory.step_time,
             "samples": plan.trajectory.samples.len(),
             "via_points": plan.history.len(),

@@ -56,6 +56,9 @@ use std::sync::Arc;
 /// A fingertip within this of its target reaches it (m): the planner's `reach_tolerance`.
 const REACH: f64 = 1e-3;
 
+/// Corrections of the hold longer than this fade out, gone at twice this (m).
+const FADE_FROM: f64 = 5e-3;
+
 /// The trajectory generator's parameters.
 #[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -124,6 +127,9 @@ pub struct Trajectory {
     pub step_time: f64,
     /// The largest IK residual of a fingertip over all samples (m).
     pub max_ik_residual: f64,
+    /// From when the approach is held δ_f ± `offset_tolerance` off the surface at rest (s; the
+    /// hold's ramp done), when it is.
+    pub held_from: Option<f64>,
 }
 
 impl Trajectory {
@@ -283,6 +289,7 @@ impl<'h> TrajectoryGenerator<'h> {
     /// δ_f ± `offset_tolerance` round the surface at rest, by the hold's ramp at `u`; `x`
     /// itself when no surface is held. Outside, along the line from its closest surface point;
     /// inside, first out along the interpolated normal there, then the same from that point.
+    /// A correction longer than `FADE_FROM` fades out (gone at twice that).
     fn to_shell(&self, x: Vec3, normal: &Vec3, u: f64) -> Vec3 {
         let Some((q, from)) = self.surface.as_ref().filter(|_| self.params.hold_offset) else {
             return x;
@@ -311,7 +318,10 @@ impl<'h> TrajectoryGenerator<'h> {
             y = c.point + away * (d.clamp(lo, hi) / d);
             break;
         }
-        x + (y - x) * weight
+        // a correction of centimetres is the closest point switching across a concavity (a
+        // pocket's two sides): that would make the path jump, so large corrections fade out
+        let fade = 1.0 - quintic(((y - x).norm() - FADE_FROM) / FADE_FROM);
+        x + (y - x) * (weight * fade)
     }
 
     /// Takes the planner's next grasp (a via point) and generates the segments it completes.
@@ -623,6 +633,15 @@ impl<'h> TrajectoryGenerator<'h> {
             });
         }
         let step_time = own.iter().fold(self.params.step_time, |a, &b| a.max(b));
+        let held_from = self
+            .surface
+            .as_ref()
+            .filter(|_| self.params.hold_offset)
+            .and_then(|(_, from)| {
+                let full = from + 3.0;
+                let k = self.approach.iter().position(|p| p.u >= full)?;
+                Some(samples[k].t)
+            });
         let closing_start = samples.last().map_or(0.0, |s| s.t);
         let dtau = 1.0 / closing.len().max(1) as f64;
         let joined: Vec<&TrajectorySample> = samples.last().into_iter().chain(&closing).collect();
@@ -646,6 +665,7 @@ impl<'h> TrajectoryGenerator<'h> {
             closing_start,
             step_time,
             max_ik_residual: self.max_residual,
+            held_from,
         }
     }
 }
