@@ -35,6 +35,8 @@ enum Command {
     Demo(commands::demo::Args),
     /// Print the hand (built-in or HAND.toml + URDF) as JSON: fingers, joints, workspaces.
     Hand(commands::hand::Args),
+    /// Q1, Q2, Q3 of grasp.json files, one {"q1":..,"q2":..,"q3":..} line each (§VII-C).
+    Quality(commands::quality::Args),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +58,7 @@ fn main() -> ExitCode {
         Command::Run(a) => commands::run::run(a),
         Command::Demo(a) => commands::demo::run(a),
         Command::Hand(a) => commands::hand::run(a),
+        Command::Quality(a) => commands::quality::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

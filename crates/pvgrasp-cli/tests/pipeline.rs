@@ -68,6 +68,41 @@ fn plan_runs_parallel_or_serial_and_writes_the_trajectory() {
     ] {
         assert!(a["timing_ms"][key].as_f64().unwrap() >= 0.0, "{key}");
     }
+    // the quality block, and `quality` on the written file gives the same values bit for bit
+    let q = &a["quality"];
+    assert_eq!(
+        (q["mu"].as_f64(), q["cone_edges"].as_u64()),
+        (Some(0.5), Some(8))
+    );
+    let file = dir.join("a/grasp.json");
+    let (code, out, err) = pvgrasp(&["quality", s(&file), s(&file), "--mu", "0.5"]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    for key in ["q1", "q2", "q3"] {
+        assert_eq!(lines[0][key], q[key], "{key}");
+        assert!(q[key].as_f64().unwrap() >= 0.0);
+    }
+    // a larger μ: Q1, Q2 (frictionless) the same, Q3 no smaller
+    let (_, out, _) = pvgrasp(&["quality", s(&file), "--mu", "0.9", "--cone-edges", "8"]);
+    let more: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(more["q1"], q["q1"]);
+    assert!(more["q3"].as_f64().unwrap() >= q["q3"].as_f64().unwrap());
+    // a bad file among good ones: one error line naming it and the field, nothing on stdout
+    let bad = dir.join("bad.json");
+    std::fs::write(
+        &bad,
+        r#"{"object": {"center_of_mass": [0, 0, 0], "max_radius": -1}}"#,
+    )
+    .unwrap();
+    let (code, out, err) = pvgrasp(&["quality", s(&file), s(&bad)]);
+    assert_eq!(code, 2);
+    assert!(out.is_empty(), "{out}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("error:") && err.contains("bad.json") && err.contains("max_radius"));
     let serial = plan(&views, &dir.join("serial"), &["--mode", "serial"]);
     assert_eq!(serial["mode"], "serial");
     assert!(serial.get("parallel").is_none());

@@ -36,6 +36,7 @@ pub mod membrane;
 pub mod mesh;
 pub mod planner;
 pub mod preshape;
+pub mod quality;
 pub mod reconstruction;
 pub mod render;
 pub mod rng;

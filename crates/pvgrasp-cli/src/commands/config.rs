@@ -4,7 +4,8 @@
 //! Tables: `[membrane]` (k = stiffness, b = damping, F_a = repulsion, ε = decay, n_m =
 //! meridians, n_p = parallels, ...), `[reconstruction]`, `[preshape]` (the hand preshape),
 //! `[planner]` (δ_f = safety_distance, ...), `[gains]` (k_Π = k_plane, k_e = k_equilateral,
-//! k_a = k_area, k_cm, k_orientation, ε_f = epsilon_f), `[barrier]`, `[trajectory]`; top-level
+//! k_a = k_area, k_cm, k_orientation, ε_f = epsilon_f), `[barrier]`, `[trajectory]`,
+//! `[quality]` (μ = mu and m = cone_edges of Q3); top-level
 //! `mode`, `fingers` and `stations` (the n_img layout of `run`). An unknown key or a value out
 //! of its range is an error that names it.
 
@@ -13,6 +14,7 @@ use pvgrasp::grasp::Mode;
 use pvgrasp::hand::{BarrierGains, PreshapeOptions};
 use pvgrasp::membrane::MembraneParams;
 use pvgrasp::planner::{Gains, PlannerParams};
+use pvgrasp::quality::QualityOptions;
 use pvgrasp::reconstruction::ReconstructionOptions;
 use pvgrasp::trajectory::TrajectoryParams;
 use serde::{Deserialize, Serialize};
@@ -35,6 +37,7 @@ pub struct Config {
     pub gains: Gains,
     pub barrier: BarrierGains,
     pub trajectory: TrajectoryParams,
+    pub quality: QualityOptions,
 }
 
 impl Default for Config {
@@ -50,6 +53,7 @@ impl Default for Config {
             gains: Gains::default(),
             barrier: BarrierGains::default(),
             trajectory: TrajectoryParams::default(),
+            quality: QualityOptions::default(),
         }
     }
 }
@@ -95,6 +99,7 @@ const RANGES: &[(&str, Range)] = &[
     ("trajectory.closing_time", Range::Positive),
     ("trajectory.closing_samples", Range::AtLeast(1.0)),
     ("trajectory.max_fingertip_speed", Range::Positive),
+    ("quality.cone_edges", Range::AtLeast(3.0)),
 ];
 
 impl Config {

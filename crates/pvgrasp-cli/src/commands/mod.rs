@@ -5,6 +5,7 @@ pub mod demo;
 pub mod hand;
 pub mod options;
 pub mod plan;
+pub mod quality;
 pub mod render;
 pub mod run;
 pub mod segment;

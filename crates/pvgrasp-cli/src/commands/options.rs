@@ -31,7 +31,7 @@ pub struct ReconstructionArgs {
     pub attraction: Option<f64>,
 }
 
-fn non_negative(s: &str) -> Result<f64, String> {
+pub fn non_negative(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
         _ => Err(format!("{s:?} is not a finite number ≥ 0")),
@@ -81,6 +81,8 @@ pub struct PlanningArgs {
     /// override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    #[command(flatten)]
+    pub quality: super::quality::QualityArgs,
 }
 
 impl PlanningArgs {
@@ -103,6 +105,7 @@ impl PlanningArgs {
         if let Some(names) = &self.finger_set {
             config.fingers = Some(names.clone());
         }
+        config.quality = self.quality.over(config.quality);
         if let Some(n) = self.fingers {
             if self.finger_set.is_none() {
                 config.fingers = Some((0..n).map(|k| k.to_string()).collect());
@@ -130,6 +133,7 @@ impl PlanningArgs {
             ..config.preshape.clone()
         };
         opts.trajectory = config.trajectory.clone();
+        opts.quality = config.quality;
         if let Some(names) = &config.fingers {
             opts.fingers = names
                 .iter()

@@ -18,6 +18,7 @@ use pvgrasp::hand::Hand;
 use pvgrasp::membrane::Integrator;
 use pvgrasp::mesh::write_ply;
 use pvgrasp::planner::Termination;
+use pvgrasp::quality::QualityOptions;
 use pvgrasp::silhouette::Silhouette;
 use pvgrasp::views::Views;
 use serde_json::{json, Value};
@@ -104,8 +105,18 @@ pub fn plan_views(
     })
 }
 
-/// grasp.json's `version`, `mode`, `object`, `contacts`, `hand`, `reconstruction`, `planner`,
-/// `trajectory` and `motion` entries.
+/// grasp.json's `quality` block: Q1, Q2, Q3 of the final grasp and the friction model (null
+/// values if the grasp has none, which a plan's contacts always have).
+fn quality_block(plan: &GraspPlan, opts: &QualityOptions) -> Value {
+    let q = plan.quality(opts).ok();
+    json!({
+        "q1": q.map(|q| q.q1), "q2": q.map(|q| q.q2), "q3": q.map(|q| q.q3),
+        "mu": opts.mu, "cone_edges": opts.cone_edges,
+    })
+}
+
+/// grasp.json's `version`, `mode`, `object`, `contacts`, `quality`, `hand`, `reconstruction`,
+/// `planner`, `trajectory` and `motion` entries.
 pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value {
     let rec = &plan.reconstruction;
     let g = &plan.grasp;
@@ -140,6 +151,7 @@ pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value
         "mode": plan.mode.name(),
         "object": {"center_of_mass": v(&rec.center_of_mass), "max_radius": rec.max_radius, "volume": rec.volume},
         "contacts": contacts,
+        "quality": quality_block(plan, &opts.quality),
         "hand": {
             "name": hand.name,
             "palm_pose": {"position": v(&palm.translation.vector), "rotation_xyzw": [r.i, r.j, r.k, r.w]},

@@ -22,6 +22,7 @@ use crate::membrane::{Membrane, Snapshot};
 use crate::planner::{Grasp, Planner, PlannerParams, Termination};
 use crate::preshape::Preshape;
 use crate::preshape::PreshapeError;
+use crate::quality::{grasp_quality, Quality, QualityError, QualityOptions};
 use crate::reconstruction::{
     reconstruct_observed, Observer, Reconstruction, ReconstructionOptions,
 };
@@ -56,6 +57,8 @@ pub struct GraspOptions {
     pub planner: PlannerParams,
     pub preshape: PreshapeOptions,
     pub trajectory: TrajectoryParams,
+    /// The friction model of the grasp's quality measures (Q3).
+    pub quality: QualityOptions,
     /// The hand's fingers that take part, counter-clockwise about the approach.
     pub fingers: Vec<usize>,
     /// Snapshots the parallel mode's buffer holds (at least 1).
@@ -77,6 +80,7 @@ impl GraspOptions {
             planner: PlannerParams::default(),
             preshape: PreshapeOptions::default(),
             trajectory: TrajectoryParams::default(),
+            quality: QualityOptions::default(),
             fingers: (0..n).collect(),
             buffer: 4,
             keep_snapshots: 0,
@@ -148,6 +152,20 @@ pub struct GraspPlan {
     pub times: StageTimes,
     /// The kept membrane snapshots (see `GraspOptions::keep_snapshots`), in order.
     pub snapshots: Vec<Snapshot>,
+}
+
+impl GraspPlan {
+    /// Q1, Q2, Q3 of the final grasp (§VII-C; `quality` module), about the centre of mass of
+    /// the final surface with its largest radius as the torque scale.
+    pub fn quality(&self, opts: &QualityOptions) -> Result<Quality, QualityError> {
+        grasp_quality(
+            &self.grasp.contacts,
+            &self.grasp.normals,
+            &self.reconstruction.center_of_mass,
+            self.reconstruction.max_radius,
+            opts,
+        )
+    }
 }
 
 /// Reconstructs the object of `views` (above `table`, [a, b, c, d] with a unit upward normal,

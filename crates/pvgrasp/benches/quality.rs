@@ -1,0 +1,35 @@
+//! Q3 (the exact 6-D hull of the cone wrenches) of grasps with 3 and 4 contacts, 8 cone edges:
+//! the target is below 1 ms per grasp. Also Q1 and Q2 (one SVD).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use pvgrasp::quality::{cone_wrenches, epsilon, grasp_quality, QualityOptions};
+use pvgrasp::Vec3;
+
+/// `n` contacts round a 4 cm sphere, a little off the equator, normals radial.
+fn grasp(n: usize) -> (Vec<Vec3>, Vec<Vec3>) {
+    let p: Vec<Vec3> = (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            Vec3::new(a.cos(), a.sin(), 0.2 * (3.0 * a).sin()).normalize() * 0.04
+        })
+        .collect();
+    let normals = p.iter().map(|x| x.normalize()).collect();
+    (p, normals)
+}
+
+fn bench(c: &mut Criterion) {
+    let opts = QualityOptions::default();
+    for n in [3, 4] {
+        let (p, normals) = grasp(n);
+        let w = cone_wrenches(&p, &normals, &Vec3::zeros(), 0.04, &opts).unwrap();
+        c.bench_function(&format!("q3 {n} contacts 8 edges"), |b| {
+            b.iter(|| epsilon(std::hint::black_box(&w)))
+        });
+        c.bench_function(&format!("q1 q2 q3 {n} contacts"), |b| {
+            b.iter(|| grasp_quality(&p, &normals, &Vec3::zeros(), 0.04, &opts).unwrap())
+        });
+    }
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,440 @@
+//! The convex hull of points in D dimensions by quickhull (Barber, Dobkin and Huhdanpaa 1996):
+//! an initial simplex, then repeatedly the point farthest outside a facet, the facets it sees
+//! replaced by the cone from it over their horizon. Exact in the sense that matters for the
+//! grasp wrench space: every facet of the result is a hyperplane through D input points with
+//! every point on its inner side (to a tolerance scaled to the points), and every input point is
+//! inside or on the hull — no sampling of directions, no approximation of the boundary.
+//! Facets are simplices; a facet of the true hull with more than D points on it comes out as
+//! several coplanar simplices with the same hyperplane.
+//!
+//! Written by hand: the `qhull` crate needs libclang to build (see the set-up promise), and the
+//! few tens of points of a wrench space in 6-D are small work.
+
+use std::collections::HashMap;
+
+/// A facet: D vertices (indices into the points), its outward unit normal and offset, the
+/// hyperplane normal · x = offset with the hull on the side normal · x ≤ offset.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Facet<const D: usize> {
+    pub vertices: [usize; D],
+    pub normal: [f64; D],
+    pub offset: f64,
+}
+
+/// Why there is no full-dimensional hull.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum HullError {
+    /// A coordinate is NaN or infinite.
+    #[error("point {0} has a coordinate that is not finite")]
+    NotFinite(usize),
+    /// The points span an affine subspace of fewer than D dimensions (their rank), so the hull
+    /// has no interior.
+    #[error("the points span only {rank} dimensions")]
+    Flat { rank: usize },
+}
+
+/// A facet while the hull is built.
+struct Working<const D: usize> {
+    facet: Facet<D>,
+    /// neighbours[s]: the facet across the ridge opposite vertices[s].
+    neighbours: [usize; D],
+    /// Points outside this facet, not yet on the hull.
+    outside: Vec<usize>,
+    alive: bool,
+}
+
+/// The facets of the convex hull of `points` (see the module docs).
+pub fn convex_hull<const D: usize>(points: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
+    if let Some(i) = points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+        return Err(HullError::NotFinite(i));
+    }
+    let scale = points
+        .iter()
+        .flat_map(|p| p.iter())
+        .fold(1.0f64, |a, v| a.max(v.abs()));
+    let eps = 1e-11 * scale;
+    let simplex = initial_simplex(points, eps)?;
+    let interior: [f64; D] = std::array::from_fn(|k| {
+        simplex.iter().map(|&i| points[i][k]).sum::<f64>() / (D + 1) as f64
+    });
+    let mut facets: Vec<Working<D>> = Vec::new();
+    for omit in 0..=D {
+        let vertices: [usize; D] =
+            std::array::from_fn(|s| simplex[if s < omit { s } else { s + 1 }]);
+        // the neighbour across the ridge opposite vertex s is the facet that omits it
+        let neighbours = std::array::from_fn(|s| if s < omit { s } else { s + 1 });
+        facets.push(Working {
+            facet: oriented(points, vertices, &interior),
+            neighbours,
+            outside: Vec::new(),
+            alive: true,
+        });
+    }
+    let rest: Vec<usize> = (0..points.len()).filter(|i| !simplex.contains(i)).collect();
+    assign(points, &mut facets, 0, &rest, eps);
+    // facets to look at for outside points: the simplex's, then each step's new ones
+    let mut pending: Vec<usize> = (0..facets.len()).collect();
+    let mut stamps = Vec::new();
+    while let Some(f) = pending.pop() {
+        if !facets[f].alive || facets[f].outside.is_empty() {
+            continue;
+        }
+        let apex = farthest(points, &facets[f]);
+        let first_new = facets.len();
+        add_point(points, &mut facets, f, apex, &interior, eps, &mut stamps);
+        pending.extend(first_new..facets.len());
+    }
+    Ok(facets
+        .into_iter()
+        .filter(|w| w.alive)
+        .map(|w| w.facet)
+        .collect())
+}
+
+/// The signed distance of `p` above facet `f`'s hyperplane.
+fn height<const D: usize>(f: &Facet<D>, p: &[f64; D]) -> f64 {
+    dot(&f.normal, p) - f.offset
+}
+
+fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The point of `w`'s outside set farthest above it.
+fn farthest<const D: usize>(points: &[[f64; D]], w: &Working<D>) -> usize {
+    *w.outside
+        .iter()
+        .max_by(|&&a, &&b| height(&w.facet, &points[a]).total_cmp(&height(&w.facet, &points[b])))
+        .expect("a non-empty outside set")
+}
+
+/// D + 1 affinely independent points, chosen greedily: the two farthest apart along the
+/// coordinate of largest spread, then each time the point farthest from the affine hull of
+/// those chosen (Gram–Schmidt on their differences).
+fn initial_simplex<const D: usize>(points: &[[f64; D]], eps: f64) -> Result<Vec<usize>, HullError> {
+    if points.is_empty() {
+        return Err(HullError::Flat { rank: 0 });
+    }
+    let axis = (0..D)
+        .max_by(|&a, &b| {
+            let spread = |k: usize| {
+                let (lo, hi) = points
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                        (l.min(p[k]), h.max(p[k]))
+                    });
+                hi - lo
+            };
+            spread(a).total_cmp(&spread(b))
+        })
+        .unwrap_or(0);
+    let first = (0..points.len())
+        .min_by(|&a, &b| points[a][axis].total_cmp(&points[b][axis]))
+        .expect("points");
+    let mut chosen = vec![first];
+    let mut basis: Vec<[f64; D]> = Vec::new();
+    let origin = points[first];
+    while chosen.len() <= D {
+        // the component of each point's offset from `origin` off the span of `basis`
+        let off = |p: &[f64; D]| {
+            let mut v: [f64; D] = std::array::from_fn(|k| p[k] - origin[k]);
+            for b in &basis {
+                let c = dot(&v, b);
+                for k in 0..D {
+                    v[k] -= c * b[k];
+                }
+            }
+            v
+        };
+        let (best, dist) = (0..points.len())
+            .map(|i| (i, dot(&off(&points[i]), &off(&points[i])).sqrt()))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("points");
+        if dist <= eps * 1e3 {
+            return Err(HullError::Flat {
+                rank: chosen.len() - 1,
+            });
+        }
+        let v = off(&points[best]);
+        basis.push(std::array::from_fn(|k| v[k] / dist));
+        chosen.push(best);
+    }
+    Ok(chosen)
+}
+
+/// The hyperplane through `vertices`, its normal turned away from `interior`.
+fn oriented<const D: usize>(
+    points: &[[f64; D]],
+    vertices: [usize; D],
+    interior: &[f64; D],
+) -> Facet<D> {
+    let base = points[vertices[0]];
+    // rows 0..D−1: the edges from the first vertex (the last row is not used)
+    let rows: [[f64; D]; D] = std::array::from_fn(|r| {
+        let v = vertices[(r + 1).min(D - 1)];
+        std::array::from_fn(|k| points[v][k] - base[k])
+    });
+    let mut normal = null_vector(rows);
+    let mut offset = dot(&normal, &base);
+    if dot(&normal, interior) > offset {
+        normal = normal.map(|v| -v);
+        offset = -offset;
+    }
+    Facet {
+        vertices,
+        normal,
+        offset,
+    }
+}
+
+/// A unit vector orthogonal to the first D − 1 rows of `m`, by Gauss–Jordan elimination with
+/// partial pivoting, column by column: a column whose best pivot is below 1e-12 of the largest
+/// entry has none, and the first column without a pivot is the free variable.
+fn null_vector<const D: usize>(mut m: [[f64; D]; D]) -> [f64; D] {
+    let r = D - 1;
+    let scale = m[..r]
+        .iter()
+        .flat_map(|row| row.iter())
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    // pivot_col[i]: the column of row i's pivot
+    let mut pivot_col = [0; D];
+    let mut rank = 0;
+    let mut free = None;
+    for c in 0..D {
+        if rank == r {
+            free = free.or(Some(c));
+            break;
+        }
+        let (pr, big) = (rank..r)
+            .map(|a| (a, m[a][c].abs()))
+            .fold((rank, -1.0), |best, x| if x.1 > best.1 { x } else { best });
+        if big <= 1e-12 * scale {
+            free = free.or(Some(c));
+            continue;
+        }
+        m.swap(rank, pr);
+        let pivot_row = m[rank];
+        for (a, row) in m.iter_mut().enumerate().take(r) {
+            let f = row[c] / pivot_row[c];
+            if a != rank && f != 0.0 {
+                for (x, p) in row[c..].iter_mut().zip(&pivot_row[c..]) {
+                    *x -= f * p;
+                }
+            }
+        }
+        pivot_col[rank] = c;
+        rank += 1;
+    }
+    let free = free.unwrap_or(D - 1);
+    let mut x = [0.0; D];
+    x[free] = 1.0;
+    for (row, &c) in m.iter().zip(&pivot_col).take(rank) {
+        x[c] = -row[free] / row[c];
+    }
+    let norm = dot(&x, &x).sqrt();
+    x.map(|v| v / norm)
+}
+
+/// A cheap hash of ridge keys (small integers; no adversary): multiply-rotate per word.
+#[derive(Default)]
+struct RidgeHasher(u64);
+
+impl std::hash::Hasher for RidgeHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        // integers' hash_slice writes their bytes at once: a word at a time
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_usize(&mut self, v: usize) {
+        self.write_u64(v as u64);
+    }
+}
+
+type RidgeHash = std::hash::BuildHasherDefault<RidgeHasher>;
+
+/// The ridge of a facet with vertices `vertices` opposite slot `u`, as a key: the other
+/// vertices sorted, the slot's place filled with `usize::MAX`.
+fn ridge_key<const D: usize>(vertices: &[usize; D], u: usize) -> [usize; D] {
+    let mut key = *vertices;
+    key[u] = usize::MAX;
+    key.sort_unstable();
+    key
+}
+
+/// Puts each of `candidates` in the outside set of the first live facet from `from` on that it
+/// is above by more than `eps`; the others are inside the hull so far and drop out.
+fn assign<const D: usize>(
+    points: &[[f64; D]],
+    facets: &mut [Working<D>],
+    from: usize,
+    candidates: &[usize],
+    eps: f64,
+) {
+    for &i in candidates {
+        if let Some(w) = facets[from..]
+            .iter_mut()
+            .find(|w| w.alive && height(&w.facet, &points[i]) > eps)
+        {
+            w.outside.push(i);
+        }
+    }
+}
+
+/// Adds `apex` (outside facet `start`) to the hull: the facets it sees go, the cone from it over
+/// their horizon comes in, and their outside points go to the new facets.
+fn add_point<const D: usize>(
+    points: &[[f64; D]],
+    facets: &mut Vec<Working<D>>,
+    start: usize,
+    apex: usize,
+    interior: &[f64; D],
+    eps: f64,
+    visible_mark: &mut Vec<bool>,
+) {
+    let p = points[apex];
+    // the visible facets (connected, from `start`), and the horizon: the ridges (visible facet,
+    // slot) whose neighbour is not visible
+    visible_mark.resize(facets.len(), false);
+    let mut visible = vec![start];
+    visible_mark[start] = true;
+    let mut horizon = Vec::new();
+    let mut k = 0;
+    while k < visible.len() {
+        let f = visible[k];
+        k += 1;
+        for s in 0..D {
+            let g = facets[f].neighbours[s];
+            if visible_mark[g] {
+                continue;
+            }
+            if height(&facets[g].facet, &p) > eps {
+                visible_mark[g] = true;
+                visible.push(g);
+            } else {
+                horizon.push((f, s));
+            }
+        }
+    }
+    // (the visible facets die below and are never looked at again: their marks can stay)
+    let first_new = facets.len();
+    // ridges of the new facets through the apex not yet paired: sorted vertices -> (facet, slot)
+    let mut open: HashMap<[usize; D], (usize, usize), RidgeHash> = HashMap::default();
+    for &(f, s) in &horizon {
+        let behind = facets[f].neighbours[s];
+        let mut vertices = facets[f].facet.vertices;
+        vertices[s] = apex;
+        let id = facets.len();
+        let mut neighbours = [usize::MAX; D];
+        neighbours[s] = behind;
+        // the facet behind now borders the new one across that ridge
+        if let Some(slot) = facets[behind].neighbours.iter().position(|&n| n == f) {
+            facets[behind].neighbours[slot] = id;
+        }
+        for u in (0..D).filter(|&u| u != s) {
+            let key = ridge_key(&vertices, u);
+            match open.remove(&key) {
+                Some((other, slot)) => {
+                    neighbours[u] = other;
+                    facets[other].neighbours[slot] = id;
+                }
+                None => {
+                    open.insert(key, (id, u));
+                }
+            }
+        }
+        facets.push(Working {
+            facet: oriented(points, vertices, interior),
+            neighbours,
+            outside: Vec::new(),
+            alive: true,
+        });
+    }
+    let mut orphans = Vec::new();
+    for &f in &visible {
+        facets[f].alive = false;
+        orphans.append(&mut facets[f].outside);
+    }
+    orphans.retain(|&i| i != apex);
+    assign(points, facets, first_new, &orphans, eps);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// Every point on the inner side of every facet, and every facet through D of the points.
+    fn check<const D: usize>(points: &[[f64; D]], facets: &[Facet<D>]) {
+        for f in facets {
+            for p in points {
+                assert!(
+                    height(f, p) <= 1e-9,
+                    "{f:?}: a point {} above",
+                    height(f, p)
+                );
+            }
+            for &v in &f.vertices {
+                assert!(height(f, &points[v]).abs() <= 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn a_cube_has_twelve_triangles_and_its_centre_is_half_a_side_inside() {
+        let mut points: Vec<[f64; 3]> = (0..8)
+            .map(|k| [(k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64])
+            .collect();
+        points.push([0.5, 0.5, 0.5]);
+        points.push([0.5, 0.5, 1.0]); // on a face
+        let facets = convex_hull(&points).unwrap();
+        check(&points, &facets);
+        assert_eq!(facets.len(), 12);
+        let centre = [0.5; 3];
+        let inset = facets
+            .iter()
+            .map(|f| -height(f, &centre))
+            .fold(f64::INFINITY, f64::min);
+        assert!((inset - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn random_points_in_six_dimensions_are_all_inside_their_hull() {
+        let mut rng = SplitMix64::new(7);
+        for _ in 0..20 {
+            let points: Vec<[f64; 6]> = (0..30)
+                .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0))
+                .collect();
+            let facets = convex_hull(&points).unwrap();
+            check(&points, &facets);
+            // a closed surface: every ridge shared by exactly two facets
+            let mut ridges: HashMap<Vec<usize>, usize> = HashMap::new();
+            for f in &facets {
+                for u in 0..6 {
+                    let mut key: Vec<usize> =
+                        (0..6).filter(|&t| t != u).map(|t| f.vertices[t]).collect();
+                    key.sort_unstable();
+                    *ridges.entry(key).or_default() += 1;
+                }
+            }
+            assert!(ridges.values().all(|&c| c == 2));
+        }
+    }
+
+    #[test]
+    fn flat_or_bad_points_are_told_apart() {
+        let flat: Vec<[f64; 3]> = (0..10).map(|k| [k as f64, (k * k) as f64, 0.0]).collect();
+        assert_eq!(convex_hull(&flat), Err(HullError::Flat { rank: 2 }));
+        let bad = vec![[0.0, f64::NAN, 0.0]];
+        assert_eq!(convex_hull(&bad), Err(HullError::NotFinite(0)));
+        assert_eq!(convex_hull::<3>(&[]), Err(HullError::Flat { rank: 0 }));
+    }
+}
