@@ -35,6 +35,8 @@ enum Command {
     Demo(commands::demo::Args),
     /// Print the hand (built-in or HAND.toml + URDF) as JSON: fingers, joints, workspaces.
     Hand(commands::hand::Args),
+    /// Table I (§VII-C): the local parallel grasp against the global serial optimum of Q1-Q3.
+    Compare(commands::compare::Args),
     /// Q1, Q2, Q3 of grasp.json files, one {"q1":..,"q2":..,"q3":..} line each (§VII-C).
     Quality(commands::quality::Args),
 }
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
         Command::Demo(a) => commands::demo::run(a),
         Command::Hand(a) => commands::hand::run(a),
         Command::Quality(a) => commands::quality::run(a),
+        Command::Compare(a) => commands::compare::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

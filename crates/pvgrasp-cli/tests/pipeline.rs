@@ -332,3 +332,58 @@ fn an_interrupted_plan_leaves_nothing() {
     assert!(leftovers.is_empty(), "staging left: {leftovers:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `compare` on a built-in object: compare.json per INTERFACE.md (a row per k_cm and measure,
+/// the search described, both times), compare.md with the table; bad input exits 2 with
+/// nothing written.
+#[test]
+fn compare_writes_table_one() {
+    let dir = temp("compare");
+    let out = dir.join("cmp");
+    let (code, printed, err) = pvgrasp(&[
+        "compare",
+        "builtin:box",
+        "--out",
+        s(&out),
+        "--size",
+        "640x480",
+        "--candidates",
+        "24",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(printed.contains("| k_cm | measure |"), "{printed}");
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(c["object"], "box");
+    assert!(c["search"].as_str().unwrap().contains("farthest-point"));
+    let rows = c["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    for (r, (k, m)) in rows.iter().zip([
+        (1.0, "q1"),
+        (1.0, "q2"),
+        (1.0, "q3"),
+        (0.0, "q1"),
+        (0.0, "q2"),
+        (0.0, "q3"),
+    ]) {
+        assert_eq!(
+            (r["k_cm"].as_f64().unwrap(), r["measure"].as_str().unwrap()),
+            (k, m)
+        );
+        assert!(r["local"].as_f64().unwrap() >= 0.0 && r["global"].as_f64().unwrap() > 0.0);
+        assert!(r["d_m_mm"].as_f64().unwrap() >= 0.0);
+    }
+    let t = &c["time_ms"];
+    assert!(t["parallel_local"].as_f64().unwrap() > 0.0);
+    assert!(t["serial_global"].as_f64().unwrap() > t["parallel_local"].as_f64().unwrap());
+    assert!(std::fs::read_to_string(out.join("compare.md"))
+        .unwrap()
+        .contains("| 1 | Q3 |"));
+    let missing = dir.join("none");
+    fails(
+        &["compare", "no-such.obj", "--out", s(&missing)],
+        &missing,
+        "no-such.obj",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,5 +1,6 @@
 //! One module per subcommand: argument definitions and the call into the library.
 
+pub mod compare;
 pub mod config;
 pub mod demo;
 pub mod hand;

@@ -1,0 +1,150 @@
+//! `pvgrasp compare VIEWS|MESH --out DIR [--k-cm K] [--fingers N]`: the paper's Table I
+//! (§VII-C) for one object — for Q1, Q2 and Q3, the value at the local parallel grasp and at
+//! the global serial optimum, d_M, and both methods' wall times, for k_cm = 1 and k_cm = 0 (or
+//! the one given). Writes `compare.json` (INTERFACE.md) and `compare.md` (the table), and
+//! prints the table.
+
+use super::plan::PipelineArgs;
+use super::render::CaptureArgs;
+use super::segment::silhouettes;
+use super::{mesh_argument, write_json};
+use crate::output::Staged;
+use anyhow::{Context, Result};
+use pvgrasp::capture::capture;
+use pvgrasp::global::compare::{table_one, Table};
+use pvgrasp::global::GlobalOptions;
+use pvgrasp::views::{self, LoadOptions};
+use serde_json::json;
+use std::path::Path;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Posed views (a transforms.json or its folder), or a mesh (OBJ, STL, PLY, or
+    /// `builtin:NAME`) whose views are rendered first.
+    #[arg(required_unless_present = "print_config")]
+    pub input: Option<String>,
+    /// With views: use each frame's mask as the silhouette.
+    #[arg(long)]
+    pub use_masks: bool,
+    /// Candidate points of the global search's exhaustive stage.
+    #[arg(long, default_value_t = 40)]
+    pub candidates: usize,
+    #[command(flatten)]
+    pub capture: CaptureArgs,
+    #[command(flatten)]
+    pub pipeline: PipelineArgs,
+}
+
+/// Table I as Markdown.
+pub fn markdown(object: &str, table: &Table) -> String {
+    let mut out = format!(
+        "Table I for {object}: local (parallel) vs global (serial) grasps\n\n\
+         | k_cm | measure | local | global | local/global | d_M (mm) | local (ms) | global (ms) |\n\
+         |---:|---|---:|---:|---:|---:|---:|---:|\n"
+    );
+    for r in &table.rows {
+        let ratio = if r.global > 0.0 {
+            format!("{:.0}%", 100.0 * r.local / r.global)
+        } else {
+            "-".into()
+        };
+        out.push_str(&format!(
+            "| {} | {} | {:.4} | {:.4} | {ratio} | {:.1} | {:.0} | {:.0} |\n",
+            r.k_cm,
+            r.measure.name().to_uppercase(),
+            r.local,
+            r.global,
+            r.d_m * 1e3,
+            r.local_ms,
+            r.global_ms
+        ));
+    }
+    out
+}
+
+/// compare.json (INTERFACE.md), each row with its times and the global contacts besides.
+pub fn compare_json(object: &str, table: &Table) -> serde_json::Value {
+    let (local, global) = table.mean_times();
+    let rows: Vec<_> = table
+        .rows
+        .iter()
+        .map(|r| {
+            json!({
+                "k_cm": r.k_cm, "measure": r.measure.name(), "local": r.local,
+                "global": r.global, "d_m_mm": r.d_m * 1e3,
+                "local_ms": r.local_ms, "global_ms": r.global_ms,
+                "global_contacts": r.global_contacts.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+                "search": r.search,
+            })
+        })
+        .collect();
+    json!({
+        "object": object,
+        "search": table.rows.first().map_or("", |r| r.search.as_str()),
+        "rows": rows,
+        "time_ms": {"parallel_local": local, "serial_global": global},
+    })
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let Some(config) = args.pipeline.config()? else {
+        return Ok(());
+    };
+    let p = &args.pipeline;
+    let input = args.input.as_deref().expect("clap requires the input");
+    let hand = p.hand.load()?;
+    let opts = p.planning.options(&hand, &config)?;
+    let out = p.outputs.out.as_ref().expect("clap requires --out");
+    let path = Path::new(input);
+    let (object, posed, table) = if path.is_dir() || input.ends_with(".json") {
+        let file = if path.is_dir() {
+            path.join("transforms.json")
+        } else {
+            path.to_path_buf()
+        };
+        let v = views::load(
+            &file,
+            LoadOptions {
+                masks: args.use_masks,
+                masks_only: args.use_masks,
+            },
+        )?;
+        let sils = silhouettes(&v, args.use_masks)?;
+        let posed: Vec<_> = v.frames.iter().map(|f| f.spec.camera).zip(sils).collect();
+        let name = path
+            .file_stem()
+            .map_or("views".into(), |s| s.to_string_lossy().into_owned());
+        (name, posed, v.table_plane)
+    } else {
+        let (name, mesh) = mesh_argument(input)?;
+        let mut capture_args = args.capture.clone();
+        capture_args.stations = capture_args.stations.or(Some(config.stations.clone()));
+        let cap = capture(&mesh, &capture_args.options()?)
+            .with_context(|| format!("{input}: acquisition failed"))?;
+        let posed = cap
+            .silhouettes()
+            .map_err(|e| anyhow::anyhow!("{input}: {e}"))?;
+        (name, posed, Some([0.0, 0.0, 1.0, 0.0]))
+    };
+    let k_cms: Vec<f64> = match p.planning.k_cm {
+        Some(k) => vec![k],
+        None => vec![1.0, 0.0],
+    };
+    let global = GlobalOptions {
+        candidates: args.candidates,
+        ..GlobalOptions::default()
+    };
+    let result = table_one(&posed, table, &hand, &opts, &k_cms, &global)
+        .map_err(|e| anyhow::anyhow!("{input}: {e}"))?;
+    let staged = Staged::new(out)?;
+    write_json(
+        &staged.path().join("compare.json"),
+        &compare_json(&object, &result),
+    )?;
+    let md = markdown(&object, &result);
+    std::fs::write(staged.path().join("compare.md"), &md)
+        .with_context(|| format!("{}: cannot write compare.md", out.display()))?;
+    staged.commit()?;
+    print!("{md}");
+    Ok(())
+}

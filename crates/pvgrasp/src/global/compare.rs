@@ -1,0 +1,130 @@
+//! The paper's Table I (§VII-C): for each quality measure, its value at the local parallel
+//! result and at the global serial optimum, the largest distance d_M from a local contact to
+//! the nearest global contact, and the wall times of both methods.
+
+use super::{global_search, GlobalOptions, Measure, SearchInput};
+use crate::camera::Camera;
+use crate::grasp::{plan_grasp, GraspError, GraspOptions, Mode};
+use crate::hand::Hand;
+use crate::reconstruction::reconstruct;
+use crate::silhouette::Silhouette;
+use crate::Vec3;
+use std::time::Instant;
+
+/// One row: a (k_cm, measure) pair.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TableRow {
+    pub k_cm: f64,
+    pub measure: Measure,
+    /// The measure at the local parallel grasp and at the global optimum.
+    pub local: f64,
+    pub global: f64,
+    /// d_M: the largest distance from a local contact to the nearest global contact (m).
+    pub d_m: f64,
+    /// Wall times (ms): the local parallel plan (reconstruction and planning together), and
+    /// the serial global method (the reconstruction to rest, then this measure's search).
+    pub local_ms: f64,
+    pub global_ms: f64,
+    /// The global optimum's contacts (m) and the search's candidate set and method.
+    pub global_contacts: Vec<Vec3>,
+    pub search: String,
+}
+
+/// The whole table.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Table {
+    pub rows: Vec<TableRow>,
+}
+
+impl Table {
+    /// The mean wall times (ms) of the local parallel method and of the serial global one.
+    pub fn mean_times(&self) -> (f64, f64) {
+        let n = self.rows.len().max(1) as f64;
+        (
+            self.rows.iter().map(|r| r.local_ms).sum::<f64>() / n,
+            self.rows.iter().map(|r| r.global_ms).sum::<f64>() / n,
+        )
+    }
+}
+
+/// d_M (m): the largest distance from a point of `local` to the nearest point of `global`.
+pub fn largest_nearest_distance(local: &[Vec3], global: &[Vec3]) -> f64 {
+    local
+        .iter()
+        .map(|p| {
+            global
+                .iter()
+                .map(|q| (p - q).norm())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Table I for the object seen in `views`: for each of `k_cms`, the local plan in parallel mode
+/// with `opts` (its k_cm set), and for each measure the global search on the same final surface
+/// with the same hand preshape (the c_m constraint when k_cm > 0; `global`'s other settings).
+pub fn table_one(
+    views: &[(Camera, Silhouette)],
+    table: Option<[f64; 4]>,
+    hand: &Hand,
+    opts: &GraspOptions,
+    k_cms: &[f64],
+    global: &GlobalOptions,
+) -> Result<Table, GraspError> {
+    // the serial method's reconstruction, to rest, timed on its own
+    let t = Instant::now();
+    reconstruct(views, table, &opts.reconstruction, |_| {}).map_err(GraspError::Preshape)?;
+    let reconstruction_ms = t.elapsed().as_secs_f64() * 1e3;
+    let mut rows = Vec::new();
+    for &k_cm in k_cms {
+        let mut local_opts = opts.clone();
+        local_opts.mode = Mode::Parallel;
+        local_opts.planner.gains.k_cm = k_cm;
+        let t = Instant::now();
+        let plan = plan_grasp(views, table, hand, &local_opts)?;
+        let local_ms = t.elapsed().as_secs_f64() * 1e3;
+        let quality = plan.quality(&opts.quality).ok();
+        let surface = plan.reconstruction.membrane.snapshot();
+        let input = SearchInput {
+            surface: &surface,
+            center_of_mass: plan.reconstruction.center_of_mass,
+            max_radius: plan.reconstruction.max_radius,
+            hand,
+            preshape: &plan.hand_preshape,
+            table,
+        };
+        for measure in Measure::ALL {
+            let search_opts = GlobalOptions {
+                measure,
+                through_center_of_mass: k_cm > 0.0,
+                safety_distance: opts.planner.safety_distance,
+                reach_tolerance: opts.planner.reach_tolerance,
+                quality: opts.quality,
+                ..global.clone()
+            };
+            let t = Instant::now();
+            let found = global_search(&input, &search_opts);
+            let search_ms = t.elapsed().as_secs_f64() * 1e3;
+            let (value, contacts, search) = match found {
+                Some(g) => (g.value, g.contacts, g.search),
+                None => (
+                    0.0,
+                    Vec::new(),
+                    "no feasible grasp among the candidates".into(),
+                ),
+            };
+            rows.push(TableRow {
+                k_cm,
+                measure,
+                local: quality.map_or(0.0, |q| measure.of(&q)),
+                global: value,
+                d_m: largest_nearest_distance(&plan.grasp.contacts, &contacts),
+                local_ms,
+                global_ms: reconstruction_ms + search_ms,
+                global_contacts: contacts,
+                search,
+            });
+        }
+    }
+    Ok(Table { rows })
+}

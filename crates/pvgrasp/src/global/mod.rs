@@ -1,0 +1,595 @@
+//! The global serial search of §VII-C: after the whole reconstruction, the grasp on the final
+//! surface that maximises one quality measure (Q1, Q2 or Q3) under the hand's constraints —
+//! the reference the paper's Table I measures its local, parallel result against.
+//!
+//! Candidate set and method (also in [`GlobalResult::search`]):
+//! 1. The membrane's grid points whose fingertip sphere, touching there, is above the table;
+//!    of those, `candidates` (K) spread by farthest-point sampling.
+//! 2. Every n-subset of the K, its contacts ordered counter-clockwise about the approach axis
+//!    round c_m (the fingers' order) and given to the fingers in the cyclic shift nearest the
+//!    hand preshape's; with `through_center_of_mass` (the paper's k_cm = 1 constraint) only
+//!    those whose least-squares plane passes within `plane_tolerance` of c_m.
+//! 3. Branch and bound: the subsets ranked by an upper bound of the measure (Q1 and Q2
+//!    themselves; for Q3 the support function of the cone wrenches' hull, min over 62 fixed
+//!    directions u of max_j u · w_j, which is never below ε); walked in that order, each
+//!    checked for the hand (see [`hand_fits`]) and measured exactly, until the next bound is
+//!    no better than the best found — the optimum over the subsets.
+//! 4. `random_grasps` random feasible grasps over all the grid points (so the result is never
+//!    worse than the best of them), then the 8 best grasps met refined: one contact at a time
+//!    moved to a neighbouring grid point while the measure improves and the grasp stays
+//!    feasible. The walk of stage 3 goes on until the bound falls below the 8th best.
+//!
+//! Every stage runs on all cores (rayon); the result does not depend on their number.
+
+pub mod compare;
+mod fit;
+
+pub use fit::{hand_fits, HandFit};
+
+use crate::hand::{Hand, HandPreshape};
+use crate::membrane::Snapshot;
+use crate::planner::{angle_about, GraspPlane};
+use crate::quality::{cone_wrenches, grasp_quality, Quality, QualityOptions};
+use crate::rng::SplitMix64;
+use crate::Vec3;
+use rayon::prelude::*;
+
+/// Which measure the search maximises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Measure {
+    Q1,
+    Q2,
+    Q3,
+}
+
+impl Measure {
+    pub const ALL: [Measure; 3] = [Measure::Q1, Measure::Q2, Measure::Q3];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Measure::Q1 => "q1",
+            Measure::Q2 => "q2",
+            Measure::Q3 => "q3",
+        }
+    }
+
+    /// This measure's value in `q`.
+    pub fn of(&self, q: &Quality) -> f64 {
+        match self {
+            Measure::Q1 => q.q1,
+            Measure::Q2 => q.q2,
+            Measure::Q3 => q.q3,
+        }
+    }
+}
+
+/// The search's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GlobalOptions {
+    pub measure: Measure,
+    /// K, the candidate points of the exhaustive stage.
+    pub candidates: usize,
+    /// Random feasible grasps added to the candidates.
+    pub random_grasps: usize,
+    /// The paper's k_cm = 1 constraint: the grasp plane within `plane_tolerance` (m) of c_m.
+    pub through_center_of_mass: bool,
+    pub plane_tolerance: f64,
+    /// The hand's fingers close in the plane of the hand preshape's grasp points: the grasp
+    /// plane's normal must be within this angle of that plane's (rad).
+    pub max_plane_tilt: f64,
+    /// δ_f (m): the fingertips' standoff at which the hand must reach (as the local planner's).
+    pub safety_distance: f64,
+    /// A finger reaches when its IK residual is within this (m).
+    pub reach_tolerance: f64,
+    pub quality: QualityOptions,
+    pub seed: u64,
+    /// Whether the best grasp is refined over the grid's neighbours (stage 4).
+    pub refine: bool,
+}
+
+impl Default for GlobalOptions {
+    fn default() -> Self {
+        Self {
+            measure: Measure::Q1,
+            candidates: 40,
+            random_grasps: 1000,
+            through_center_of_mass: true,
+            plane_tolerance: 2e-3,
+            max_plane_tilt: 15f64.to_radians(),
+            safety_distance: 0.02,
+            reach_tolerance: 1e-3,
+            quality: QualityOptions::default(),
+            seed: 0x9e37_79b9,
+            refine: true,
+        }
+    }
+}
+
+/// The global optimum found.
+#[derive(Clone, Debug)]
+pub struct GlobalResult {
+    /// Grid points, positions (m) and outward normals of the contacts, in the fingers' order.
+    pub points: Vec<usize>,
+    pub contacts: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    /// The hand at the grasp (fingertips δ_f off the contacts).
+    pub hand: HandFit,
+    /// All three measures there; `value` is the one maximised.
+    pub quality: Quality,
+    pub value: f64,
+    /// The best of the random feasible grasps alone.
+    pub best_random: f64,
+    /// Subsets of the exhaustive stage (after the c_m constraint), and how many of them were
+    /// measured exactly before the bound stopped the walk.
+    pub subsets: usize,
+    pub measured: usize,
+    /// Refinement moves made.
+    pub refinement_moves: usize,
+    /// The candidate set and the method, in words.
+    pub search: String,
+}
+
+/// What a search needs of the object and the hand.
+pub struct SearchInput<'a> {
+    /// The final surface.
+    pub surface: &'a Snapshot,
+    /// c_m (m) and ρ (m) of the final surface.
+    pub center_of_mass: Vec3,
+    pub max_radius: f64,
+    pub hand: &'a Hand,
+    /// The hand preshape: approach axis, palm orientation, fingers and their order.
+    pub preshape: &'a HandPreshape,
+    /// The table plane [a, b, c, d] (unit upward normal), when there is one.
+    pub table: Option<[f64; 4]>,
+}
+
+/// One evaluated grasp.
+#[derive(Clone)]
+struct Scored {
+    points: Vec<usize>,
+    value: f64,
+    quality: Quality,
+    hand: HandFit,
+}
+
+impl SearchInput<'_> {
+    fn eligible(&self) -> Vec<usize> {
+        let r = self.hand.fingertip_radius;
+        (0..self.surface.positions.len())
+            .filter(|&k| {
+                let centre = self.surface.positions[k] + self.surface.normals[k] * r;
+                self.table.is_none_or(|[a, b, c, d]| {
+                    a * centre.x + b * centre.y + c * centre.z + d >= r + 1e-3
+                })
+            })
+            .collect()
+    }
+
+    /// `points` ordered counter-clockwise about the approach direction round c_m (the fingers'
+    /// order), rotated to the cyclic shift whose angles are nearest the preshape's contacts';
+    /// `None` if two coincide.
+    fn ordered(&self, points: &[usize]) -> Option<Vec<usize>> {
+        let axis = self.preshape.approach;
+        let c = self.center_of_mass;
+        let reference = self.preshape.contacts[0] - c;
+        let angle = |p: &Vec3| {
+            let v = p - c;
+            angle_about(&reference, &(v - axis * v.dot(&axis)), &axis)
+        };
+        let mut sorted: Vec<(f64, usize)> = points
+            .iter()
+            .map(|&k| (angle(&self.surface.positions[k]), k))
+            .collect();
+        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if sorted.windows(2).any(|w| w[0].1 == w[1].1) {
+            return None;
+        }
+        let n = sorted.len();
+        let want: Vec<f64> = self.preshape.contacts.iter().map(&angle).collect();
+        let cost = |shift: usize| {
+            (0..n)
+                .map(|i| {
+                    let d = (sorted[(i + shift) % n].0 - want[i]).rem_euclid(std::f64::consts::TAU);
+                    d.min(std::f64::consts::TAU - d)
+                })
+                .sum::<f64>()
+        };
+        let best = (0..n).min_by(|&a, &b| cost(a).total_cmp(&cost(b)))?;
+        Some((0..n).map(|i| sorted[(i + best) % n].1).collect())
+    }
+
+    /// The plane constraints: the grasp plane within `max_plane_tilt` of the preshape's (the
+    /// plane the fingers close in) and, with `through_center_of_mass`, within
+    /// `plane_tolerance` of c_m.
+    fn through_center(&self, points: &[usize], opts: &GlobalOptions) -> bool {
+        let p: Vec<Vec3> = points.iter().map(|&k| self.surface.positions[k]).collect();
+        let up = -self.preshape.approach;
+        let plane = GraspPlane::fit(&p, &up);
+        let preshape = GraspPlane::fit(&self.preshape.contacts, &up);
+        if plane.normal.dot(&preshape.normal).abs() < opts.max_plane_tilt.cos() {
+            return false;
+        }
+        !opts.through_center_of_mass
+            || (self.center_of_mass - plane.centroid)
+                .dot(&plane.normal)
+                .abs()
+                <= opts.plane_tolerance
+    }
+
+    fn quality(&self, points: &[usize], opts: &GlobalOptions) -> Option<Quality> {
+        let (p, n) = self.contacts(points);
+        grasp_quality(&p, &n, &self.center_of_mass, self.max_radius, &opts.quality).ok()
+    }
+
+    fn contacts(&self, points: &[usize]) -> (Vec<Vec3>, Vec<Vec3>) {
+        (
+            points.iter().map(|&k| self.surface.positions[k]).collect(),
+            points.iter().map(|&k| self.surface.normals[k]).collect(),
+        )
+    }
+
+    /// The measure's upper bound at `points` (see the module docs).
+    fn bound(&self, points: &[usize], opts: &GlobalOptions, directions: &[[f64; 6]]) -> f64 {
+        match opts.measure {
+            Measure::Q1 | Measure::Q2 => self
+                .quality_frictionless(points, opts.measure)
+                .unwrap_or(0.0),
+            Measure::Q3 => {
+                let (p, n) = self.contacts(points);
+                let Ok(w) =
+                    cone_wrenches(&p, &n, &self.center_of_mass, self.max_radius, &opts.quality)
+                else {
+                    return 0.0;
+                };
+                directions
+                    .iter()
+                    .map(|u| {
+                        w.iter()
+                            .map(|x| (0..6).map(|k| u[k] * x[k]).sum::<f64>())
+                            .fold(f64::NEG_INFINITY, f64::max)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+                    .max(0.0)
+            }
+        }
+    }
+
+    fn quality_frictionless(&self, points: &[usize], m: Measure) -> Option<f64> {
+        let (p, n) = self.contacts(points);
+        let g = crate::quality::grasp_matrix(&p, &n, &self.center_of_mass, self.max_radius).ok()?;
+        if points.len() > 6 {
+            return Some(0.0);
+        }
+        let s = g.singular_values();
+        Some(match m {
+            Measure::Q1 => s.min(),
+            _ => s.iter().product(),
+        })
+    }
+
+    /// The grasp at `points` (fingers' order) if the hand fits it: measured.
+    fn score(&self, points: &[usize], opts: &GlobalOptions) -> Option<Scored> {
+        let (p, n) = self.contacts(points);
+        let hand = hand_fits(
+            self.hand,
+            self.preshape,
+            &p,
+            &n,
+            opts.safety_distance,
+            opts.reach_tolerance,
+        )?;
+        let quality = self.quality(points, opts)?;
+        Some(Scored {
+            points: points.to_vec(),
+            value: opts.measure.of(&quality),
+            quality,
+            hand,
+        })
+    }
+}
+
+/// How many of the best grasps met are refined.
+const REFINED: usize = 8;
+
+/// `top` with `more` merged in: the `REFINED` best, best first, no grasp twice.
+fn keep_best(top: &mut Vec<Scored>, more: Vec<Scored>) {
+    for s in more {
+        if !top.iter().any(|t| t.points == s.points) {
+            top.push(s);
+        }
+    }
+    top.sort_by(|a, b| {
+        b.value
+            .total_cmp(&a.value)
+            .then_with(|| a.points.cmp(&b.points))
+    });
+    top.truncate(REFINED);
+}
+
+/// `count` points of `from` spread by farthest-point sampling (the first: the one farthest from
+/// the centroid).
+fn farthest_points(positions: &[Vec3], from: &[usize], count: usize) -> Vec<usize> {
+    if from.is_empty() {
+        return Vec::new();
+    }
+    let centroid = from.iter().map(|&k| positions[k]).sum::<Vec3>() / from.len() as f64;
+    let mut chosen = vec![*from
+        .iter()
+        .max_by(|&&a, &&b| {
+            (positions[a] - centroid)
+                .norm()
+                .total_cmp(&(positions[b] - centroid).norm())
+        })
+        .expect("points")];
+    let mut near: Vec<f64> = from
+        .iter()
+        .map(|&k| (positions[k] - positions[chosen[0]]).norm())
+        .collect();
+    while chosen.len() < count.min(from.len()) {
+        let (i, _) = near
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .expect("points");
+        let k = from[i];
+        chosen.push(k);
+        for (d, &j) in near.iter_mut().zip(from) {
+            *d = d.min((positions[j] - positions[k]).norm());
+        }
+    }
+    chosen
+}
+
+/// Every `n`-subset of `0..k`, in lexicographic order.
+fn subsets(k: usize, n: usize) -> Vec<Vec<usize>> {
+    let mut out = Vec::new();
+    if n == 0 || n > k {
+        return out;
+    }
+    let mut idx: Vec<usize> = (0..n).collect();
+    loop {
+        out.push(idx.clone());
+        let mut i = n;
+        loop {
+            if i == 0 {
+                return out;
+            }
+            i -= 1;
+            if idx[i] < k - n + i {
+                idx[i] += 1;
+                for j in i + 1..n {
+                    idx[j] = idx[j - 1] + 1;
+                }
+                break;
+            }
+        }
+    }
+}
+
+/// 62 unit directions in the wrench space: ±e_k and 50 fixed pseudo-random ones.
+fn bound_directions() -> Vec<[f64; 6]> {
+    let mut out = Vec::new();
+    for k in 0..6 {
+        for s in [1.0, -1.0] {
+            let mut u = [0.0; 6];
+            u[k] = s;
+            out.push(u);
+        }
+    }
+    let mut rng = SplitMix64::new(0xb0_0d);
+    while out.len() < 62 {
+        let v: [f64; 6] = std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0);
+        let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if n > 1e-3 {
+            out.push(v.map(|x| x / n));
+        }
+    }
+    out
+}
+
+/// The global search (see the module docs); `None` when no candidate grasp fits the hand.
+pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<GlobalResult> {
+    let n = input.preshape.fingers.len();
+    let eligible = input.eligible();
+    let candidates = farthest_points(&input.surface.positions, &eligible, opts.candidates);
+    let directions = bound_directions();
+    // the exhaustive stage: every ordered n-subset under the c_m constraint, with its bound
+    let mut ranked: Vec<(f64, Vec<usize>)> = subsets(candidates.len(), n)
+        .into_par_iter()
+        .filter_map(|s| {
+            let points: Vec<usize> = s.iter().map(|&i| candidates[i]).collect();
+            let points = input.ordered(&points)?;
+            input
+                .through_center(&points, opts)
+                .then(|| (input.bound(&points, opts, &directions), points))
+        })
+        .collect();
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.cmp(&b.1)));
+    let subsets_count = ranked.len();
+    // the walk keeps the best REFINED grasps it meets (the refinement starts from each)
+    let mut top: Vec<Scored> = Vec::new();
+    let mut measured = 0;
+    let batch = 4 * rayon::current_num_threads().max(1);
+    for chunk in ranked.chunks(batch) {
+        if top.len() >= REFINED && chunk[0].0 <= top[REFINED - 1].value {
+            break;
+        }
+        measured += chunk.len();
+        let scored: Vec<Scored> = chunk
+            .par_iter()
+            .filter_map(|(_, points)| input.score(points, opts))
+            .collect();
+        keep_best(&mut top, scored);
+    }
+    // random feasible grasps over every eligible point
+    let random = random_feasible(input, opts, &eligible);
+    let best_random = random.iter().map(|s| s.value).fold(0.0, f64::max);
+    keep_best(&mut top, random);
+    let refined: Vec<(Scored, usize)> = top
+        .into_par_iter()
+        .map(|s| refine(input, opts, s))
+        .collect();
+    let moves = refined.iter().map(|r| r.1).sum::<usize>();
+    let (best, _) = refined.into_iter().max_by(|a, b| {
+        a.0.value
+            .total_cmp(&b.0.value)
+            .then_with(|| b.0.points.cmp(&a.0.points))
+    })?;
+    let (contacts, normals) = input.contacts(&best.points);
+    let through = if opts.through_center_of_mass {
+        format!(
+            " and passes within {} mm of c_m",
+            opts.plane_tolerance * 1e3
+        )
+    } else {
+        String::new()
+    };
+    let tilt = opts.max_plane_tilt.to_degrees();
+    let search = format!(
+        "exhaustive over the {n}-subsets of {k} farthest-point samples of the final surface's {m} \
+         membrane points above the table ({subsets_count} subsets whose plane is within {tilt:.0}° of \
+         the hand preshape's grasp plane{through}), ranked by an upper bound \
+         of {q} ({bound}) and walked by branch and bound with the exact {q} and the hand's reach \
+         (IK within {tol} mm at δ_f, joint limits, no finger collision; {measured} measured); \
+         plus {r} random feasible grasps over all {e} points; the {REFINED} best of all refined by \
+         moving one contact at a time to a neighbouring grid point while {q} improves ({moves} \
+         moves in all)",
+        k = candidates.len(),
+        m = input.surface.positions.len(),
+        q = opts.measure.name().to_uppercase(),
+        bound = match opts.measure {
+            Measure::Q3 => "the hull's support function over 62 directions",
+            _ => "the measure itself",
+        },
+        tol = opts.reach_tolerance * 1e3,
+        r = opts.random_grasps,
+        e = eligible.len(),
+    );
+    Some(GlobalResult {
+        points: best.points,
+        contacts,
+        normals,
+        hand: best.hand,
+        quality: best.quality,
+        value: best.value,
+        best_random,
+        subsets: subsets_count,
+        measured,
+        refinement_moves: moves,
+        search,
+    })
+}
+
+/// Up to `opts.random_grasps` random feasible grasps (at most 50 draws per grasp wanted), by a
+/// seeded generator per draw so that the set does not depend on the threads. Under the c_m
+/// constraint a draw first takes a random plane through c_m (its normal tilted at random from
+/// the preshape's grasp plane by at most `max_plane_tilt`), then its points among those within
+/// half the tolerance of it (a random triple is almost never within 2 mm of c_m).
+fn random_feasible(input: &SearchInput, opts: &GlobalOptions, eligible: &[usize]) -> Vec<Scored> {
+    let n = input.preshape.fingers.len();
+    if eligible.len() < n {
+        return Vec::new();
+    }
+    let positions = &input.surface.positions;
+    let plane_normal = GraspPlane::fit(&input.preshape.contacts, &-input.preshape.approach).normal;
+    let mut found = Vec::new();
+    let mut draw = 0u64;
+    let batch = 256;
+    while found.len() < opts.random_grasps && draw < 50 * opts.random_grasps.max(1) as u64 {
+        let scored: Vec<Scored> = (draw..draw + batch)
+            .into_par_iter()
+            .filter_map(|d| {
+                let mut rng = SplitMix64::new(opts.seed ^ d.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+                let band: Vec<usize> = if opts.through_center_of_mass {
+                    // a plane through c_m tilted from the preshape's by at most the tolerance
+                    let w = loop {
+                        let v = Vec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64())
+                            .map(|x| 2.0 * x - 1.0);
+                        let v = v - plane_normal * v.dot(&plane_normal);
+                        if v.norm() <= 1.0 {
+                            break v;
+                        }
+                    };
+                    let u = (plane_normal + w * opts.max_plane_tilt.tan()).normalize();
+                    eligible
+                        .iter()
+                        .copied()
+                        .filter(|&k| {
+                            (positions[k] - input.center_of_mass).dot(&u).abs()
+                                <= 0.5 * opts.plane_tolerance
+                        })
+                        .collect()
+                } else {
+                    eligible.to_vec()
+                };
+                if band.len() < n {
+                    return None;
+                }
+                let mut points: Vec<usize> = Vec::with_capacity(n);
+                while points.len() < n {
+                    let k =
+                        band[((rng.next_f64() * band.len() as f64) as usize).min(band.len() - 1)];
+                    if !points.contains(&k) {
+                        points.push(k);
+                    }
+                }
+                let points = input.ordered(&points)?;
+                if !input.through_center(&points, opts) {
+                    return None;
+                }
+                input.score(&points, opts)
+            })
+            .collect();
+        draw += batch;
+        found.extend(scored);
+    }
+    found.truncate(opts.random_grasps);
+    found
+}
+
+/// Moves one contact at a time to a neighbouring grid point while the measure improves and the
+/// grasp stays feasible (the order and the c_m constraint kept); at most 500 moves.
+fn refine(input: &SearchInput, opts: &GlobalOptions, mut best: Scored) -> (Scored, usize) {
+    let grid = &input.surface.grid;
+    let mut moves = 0;
+    while opts.refine && moves < 500 {
+        let trials: Vec<Vec<usize>> = (0..best.points.len())
+            .flat_map(|i| {
+                let points = best.points.clone();
+                grid.neighbours(points[i]).iter().map(move |&k| {
+                    let mut p = points.clone();
+                    p[i] = k as usize;
+                    p
+                })
+            })
+            .filter(|p| {
+                input.ordered(p).is_some_and(|o| {
+                    // the same cyclic order
+                    let at = o.iter().position(|&k| k == p[0]).unwrap_or(0);
+                    (0..p.len()).all(|i| o[(at + i) % p.len()] == p[i])
+                }) && input.through_center(p, opts)
+            })
+            .collect();
+        let better = trials
+            .par_iter()
+            .filter_map(|p| input.score(p, opts))
+            .filter(|s| s.value > best.value)
+            .max_by(|a, b| {
+                a.value
+                    .total_cmp(&b.value)
+                    .then_with(|| b.points.cmp(&a.points))
+            });
+        match better {
+            Some(s) => {
+                best = s;
+                moves += 1;
+            }
+            None => break,
+        }
+    }
+    (best, moves)
+}
+
+#[cfg(test)]
+mod tests;
