@@ -4,8 +4,10 @@
 //! on rendered views, the silhouettes segmented from the images alone (against the exact
 //! masks), then, with k_cm = 1 and k_cm = 0, the reconstruction and the grasp in parallel mode
 //! and in serial mode, with their timings; each case's grasp.json, surface.ply and
-//! trajectory.csv under the output folder.
+//! trajectory.csv under the output folder; then Table I (§VII-C) for each object, also written
+//! as its compare.json and compare.md.
 
+use super::compare::{compare_json, markdown};
 use super::plan::{grasp_blocks, plan_views};
 use super::render::CaptureArgs;
 use super::segment::{silhouettes, write_silhouettes};
@@ -14,6 +16,8 @@ use crate::output::Staged;
 use anyhow::{Context, Result};
 use clap::Parser;
 use pvgrasp::capture::capture;
+use pvgrasp::global::compare::table_one;
+use pvgrasp::global::GlobalOptions;
 use pvgrasp::grasp::{GraspOptions, Mode};
 use pvgrasp::hand::Hand;
 use pvgrasp::mesh::{builtin, measure, write_ply};
@@ -51,6 +55,7 @@ pub fn run(args: Args) -> Result<()> {
     let hand = Hand::builtin();
     let mut views_rows = Vec::new();
     let mut grasp_rows = Vec::new();
+    let mut tables = Vec::new();
     for (name, fingers) in [("teddy", 3), ("bottle", 4)] {
         let mesh = builtin::by_name(name).expect("built-in");
         let dir = staged.path().join(name);
@@ -132,6 +137,27 @@ pub fn run(args: Args) -> Result<()> {
                 plan.trajectory.samples.last().map_or(0.0, |s| s.t),
             ));
         }
+        // Table I (§VII-C): the local parallel grasp against the global serial optimum
+        let posed: Vec<_> = views
+            .frames
+            .iter()
+            .map(|f| f.spec.camera)
+            .zip(sils.clone())
+            .collect();
+        let table = table_one(
+            &posed,
+            views.table_plane,
+            &hand,
+            &GraspOptions::with_fingers(fingers),
+            &[1.0, 0.0],
+            &GlobalOptions::default(),
+        )
+        .map_err(|e| anyhow::anyhow!("{name}: the comparison: {e}"))?;
+        write_json(&dir.join("compare.json"), &compare_json(name, &table))?;
+        let md = markdown(name, &table);
+        std::fs::write(dir.join("compare.md"), &md)
+            .with_context(|| format!("{name}: cannot write compare.md"))?;
+        tables.push(md);
         views_rows.push(format!(
             "| {name} | [{:.4}, {:.4}, {:.4}] | {:.3} | {render_s:.2} | {seg_ms:.0} | {min:.4} | {mean:.4} | {steps} | {:.3} |",
             p.x,
@@ -150,6 +176,9 @@ pub fn run(args: Args) -> Result<()> {
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     println!("{}", grasp_rows.join("\n"));
     println!();
+    for t in &tables {
+        println!("{t}");
+    }
     println!("Wrote each object's views, segmented silhouettes, and per k_cm its surface.ply,");
     println!(
         "grasp.json and trajectory.csv under {}.",
@@ -158,6 +187,11 @@ pub fn run(args: Args) -> Result<()> {
     println!("Volume / true > 1: the membrane wraps the visual hull, which bridges concavities.");
     println!("Parallel wall: from the silhouettes to the trajectory, with the stages overlapping;");
     println!("stages' sum: the same stages' own times one after another.");
-    println!("Not yet implemented: grasp quality and the comparison of §VII-C (Table I).");
+    println!("Table I: Q1-Q3 (INTERFACE.md) at the local parallel grasp and at the global serial");
+    println!("optimum of each on the same surface and hand; d_M the largest distance from a local");
+    println!(
+        "contact to the nearest global one; local (ms) the whole parallel plan, global (ms) the"
+    );
+    println!("serial reconstruction and the search (compare.json says what was searched).");
     Ok(())
 }
