@@ -261,13 +261,26 @@ impl std::hash::Hasher for RidgeHasher {
 
 type RidgeHash = std::hash::BuildHasherDefault<RidgeHasher>;
 
-/// The ridge of a facet with vertices `vertices` opposite slot `u`, as a key: the other
-/// vertices sorted, the slot's place filled with `usize::MAX`.
-fn ridge_key<const D: usize>(vertices: &[usize; D], u: usize) -> [usize; D] {
+/// A ridge: the set of its D − 1 vertices, as a bit set when every index is below 128 (no
+/// sorting, two words to hash), else the vertices sorted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum RidgeKey<const D: usize> {
+    Bits(u128),
+    Sorted([usize; D]),
+}
+
+/// The ridge of a facet with vertices `vertices` opposite slot `u`.
+fn ridge_key<const D: usize>(vertices: &[usize; D], u: usize) -> RidgeKey<D> {
+    if vertices.iter().all(|&v| v < 128) {
+        let bits = (0..D)
+            .filter(|&t| t != u)
+            .fold(0u128, |b, t| b | (1u128 << vertices[t]));
+        return RidgeKey::Bits(bits);
+    }
     let mut key = *vertices;
     key[u] = usize::MAX;
     key.sort_unstable();
-    key
+    RidgeKey::Sorted(key)
 }
 
 /// Puts each of `candidates` in the outside set of the first live facet from `from` on that it
@@ -327,7 +340,7 @@ fn add_point<const D: usize>(
     // (the visible facets die below and are never looked at again: their marks can stay)
     let first_new = facets.len();
     // ridges of the new facets through the apex not yet paired: sorted vertices -> (facet, slot)
-    let mut open: HashMap<[usize; D], (usize, usize), RidgeHash> = HashMap::default();
+    let mut open: HashMap<RidgeKey<D>, (usize, usize), RidgeHash> = HashMap::default();
     for &(f, s) in &horizon {
         let behind = facets[f].neighbours[s];
         let mut vertices = facets[f].facet.vertices;
