@@ -4,9 +4,9 @@
 //! to the same hand.
 
 use crate::hand::{fingers_collide, Hand, HandPreshape, IkOptions};
-use crate::planner::angle_about;
+use crate::planner::palm_turned_to;
 use crate::Vec3;
-use nalgebra::{DVector, Isometry3, Translation3, Unit, UnitQuaternion};
+use nalgebra::{DVector, Isometry3, Translation3};
 
 /// The hand at a grasp: palm → world, every finger's joints (idle ones as in the preshape), and
 /// the largest IK residual of a grasping finger (m).
@@ -39,23 +39,8 @@ pub fn hand_fits(
     let preshape_centroid = preshape.contacts.iter().sum::<Vec3>() / preshape.contacts.len() as f64;
     let offset = preshape.palm.translation.vector - preshape_centroid;
     let mut rotation = preshape.palm.rotation;
-    let flat = |v: Vec3| v - approach * v.dot(&approach);
     for _ in 0..2 {
-        let (mut sx, mut sy) = (0.0, 0.0);
-        for (c, &f) in contacts.iter().zip(fingers) {
-            let base = rotation * hand.fingers[f].chain.joints[0].origin.translation.vector;
-            let (b, r) = (flat(base), flat(c - centroid));
-            if b.norm() > 1e-9 && r.norm() > 1e-9 {
-                let turn = angle_about(&b, &r, &approach);
-                sx += turn.cos();
-                sy += turn.sin();
-            }
-        }
-        if sx == 0.0 && sy == 0.0 {
-            break;
-        }
-        rotation = UnitQuaternion::from_axis_angle(&Unit::new_normalize(approach), sy.atan2(sx))
-            * rotation;
+        rotation = palm_turned_to(hand, fingers, &rotation, &approach, contacts);
     }
     let targets: Vec<Vec3> = contacts
         .iter()

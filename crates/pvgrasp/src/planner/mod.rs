@@ -359,25 +359,11 @@ impl<'h> Planner<'h> {
             .map(|((p, v), t)| p + v * (t + hand.fingertip_radius))
             .collect();
         // the palm follows the grasp plane along the approach axis, and turns about it with the
-        // contacts: by the circular mean of the angles from each finger's base to its contact
+        // contacts
         let centroid = contacts.iter().sum::<Vec3>() / contacts.len() as f64;
-        let (mut sx, mut sy) = (0.0, 0.0);
-        for (c, &f) in contacts.iter().zip(&self.fingers) {
-            let base = self.rotation * hand.fingers[f].chain.joints[0].origin.translation.vector;
-            let flat = |v: Vec3| v - self.approach * v.dot(&self.approach);
-            let (b, r) = (flat(base), flat(c - centroid));
-            if b.norm() > 1e-9 && r.norm() > 1e-9 {
-                let turn = angle_about(&b, &r, &self.approach);
-                sx += turn.cos();
-                sy += turn.sin();
-            }
-        }
-        if !self.refining && (sx != 0.0 || sy != 0.0) {
-            let roll = sy.atan2(sx);
-            self.rotation = UnitQuaternion::from_axis_angle(
-                &nalgebra::Unit::new_normalize(self.approach),
-                roll,
-            ) * self.rotation;
+        if !self.refining {
+            self.rotation =
+                palm_turned_to(hand, &self.fingers, &self.rotation, &self.approach, &contacts);
         }
         let (palm, ik_residual, short) = self.reach(&centroid, &fingertips);
         let configs: Vec<(usize, &DVector<f64>)> =
@@ -566,6 +552,37 @@ impl<'h> Planner<'h> {
     pub fn final_grasp(&self) -> Option<&Grasp> {
         self.history.last()
     }
+}
+
+/// The palm's rotation `rotation` turned about the unit `approach` axis by the circular mean of
+/// the angles, about that axis, from each finger's base (of `fingers`, in contact order) to its
+/// contact in `contacts` (m, seen from the contacts' centroid): how the palm turns with the
+/// contacts (§V: the palm follows the grasp). `rotation` itself when no base or contact is off
+/// the axis.
+pub fn palm_turned_to(
+    hand: &Hand,
+    fingers: &[usize],
+    rotation: &UnitQuaternion<f64>,
+    approach: &Vec3,
+    contacts: &[Vec3],
+) -> UnitQuaternion<f64> {
+    let centroid = contacts.iter().sum::<Vec3>() / contacts.len() as f64;
+    let flat = |v: Vec3| v - approach * v.dot(approach);
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for (c, &f) in contacts.iter().zip(fingers) {
+        let base = rotation * hand.fingers[f].chain.joints[0].origin.translation.vector;
+        let (b, r) = (flat(base), flat(c - centroid));
+        if b.norm() > 1e-9 && r.norm() > 1e-9 {
+            let turn = angle_about(&b, &r, approach);
+            sx += turn.cos();
+            sy += turn.sin();
+        }
+    }
+    if sx == 0.0 && sy == 0.0 {
+        return *rotation;
+    }
+    UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(*approach), sy.atan2(sx))
+        * rotation
 }
 
 /// Whether the contacts `points` go once round c_m, in their order, about the normal of their
