@@ -29,7 +29,9 @@ pub use fit::{hand_fits, HandFit};
 use crate::hand::{Hand, HandPreshape};
 use crate::membrane::Snapshot;
 use crate::planner::{angle_about, GraspPlane};
-use crate::quality::{cone_wrenches, grasp_quality, Quality, QualityOptions};
+use crate::quality::{
+    cone_wrenches, epsilon, frictionless_quality, grasp_quality, Quality, QualityOptions,
+};
 use crate::rng::SplitMix64;
 use crate::Vec3;
 use rayon::prelude::*;
@@ -144,12 +146,11 @@ pub struct SearchInput<'a> {
     pub table: Option<[f64; 4]>,
 }
 
-/// One evaluated grasp.
+/// One evaluated grasp: the hand fits it, `value` is the measure searched.
 #[derive(Clone)]
 struct Scored {
     points: Vec<usize>,
     value: f64,
-    quality: Quality,
     hand: HandFit,
 }
 
@@ -229,12 +230,23 @@ impl SearchInput<'_> {
         )
     }
 
+    /// The searched measure at `points` alone (`None` where it is undefined).
+    fn value(&self, points: &[usize], opts: &GlobalOptions) -> Option<f64> {
+        let (p, n) = self.contacts(points);
+        let (c, rho) = (&self.center_of_mass, self.max_radius);
+        match opts.measure {
+            Measure::Q1 => frictionless_quality(&p, &n, c, rho).ok().map(|q| q.0),
+            Measure::Q2 => frictionless_quality(&p, &n, c, rho).ok().map(|q| q.1),
+            Measure::Q3 => cone_wrenches(&p, &n, c, rho, &opts.quality)
+                .ok()
+                .map(|w| epsilon(&w)),
+        }
+    }
+
     /// The measure's upper bound at `points` (see the module docs).
     fn bound(&self, points: &[usize], opts: &GlobalOptions, directions: &[[f64; 6]]) -> f64 {
         match opts.measure {
-            Measure::Q1 | Measure::Q2 => self
-                .quality_frictionless(points, opts.measure)
-                .unwrap_or(0.0),
+            Measure::Q1 | Measure::Q2 => self.value(points, opts).unwrap_or(0.0),
             Measure::Q3 => {
                 let (p, n) = self.contacts(points);
                 let Ok(w) =
@@ -255,19 +267,6 @@ impl SearchInput<'_> {
         }
     }
 
-    fn quality_frictionless(&self, points: &[usize], m: Measure) -> Option<f64> {
-        let (p, n) = self.contacts(points);
-        let g = crate::quality::grasp_matrix(&p, &n, &self.center_of_mass, self.max_radius).ok()?;
-        if points.len() > 6 {
-            return Some(0.0);
-        }
-        let s = g.singular_values();
-        Some(match m {
-            Measure::Q1 => s.min(),
-            _ => s.iter().product(),
-        })
-    }
-
     /// The grasp at `points` (fingers' order) if the hand fits it: measured.
     fn score(&self, points: &[usize], opts: &GlobalOptions) -> Option<Scored> {
         let (p, n) = self.contacts(points);
@@ -279,11 +278,9 @@ impl SearchInput<'_> {
             opts.safety_distance,
             opts.reach_tolerance,
         )?;
-        let quality = self.quality(points, opts)?;
         Some(Scored {
             points: points.to_vec(),
-            value: opts.measure.of(&quality),
-            quality,
+            value: self.value(points, opts)?,
             hand,
         })
     }
@@ -437,6 +434,7 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
             .then_with(|| b.0.points.cmp(&a.0.points))
     })?;
     let (contacts, normals) = input.contacts(&best.points);
+    let quality = input.quality(&best.points, opts)?;
     let through = if opts.through_center_of_mass {
         format!(
             " and passes within {} mm of c_m",
@@ -471,7 +469,7 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
         contacts,
         normals,
         hand: best.hand,
-        quality: best.quality,
+        quality,
         value: best.value,
         best_random,
         subsets: subsets_count,

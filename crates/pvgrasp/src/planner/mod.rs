@@ -362,8 +362,13 @@ impl<'h> Planner<'h> {
         // contacts
         let centroid = contacts.iter().sum::<Vec3>() / contacts.len() as f64;
         if !self.refining {
-            self.rotation =
-                palm_turned_to(hand, &self.fingers, &self.rotation, &self.approach, &contacts);
+            self.rotation = palm_turned_to(
+                hand,
+                &self.fingers,
+                &self.rotation,
+                &self.approach,
+                &contacts,
+            );
         }
         let (palm, ik_residual, short) = self.reach(&centroid, &fingertips);
         let configs: Vec<(usize, &DVector<f64>)> =

@@ -221,12 +221,28 @@ pub fn grasp_quality(
 ) -> Result<Quality, QualityError> {
     let c = Contacts::new(positions, normals, center, radius)?;
     check_options(opts)?;
-    let (q1, q2) = if c.normals.len() > 6 {
-        (0.0, 0.0)
-    } else {
-        let s = matrix_of(&c).singular_values();
-        (s.min(), s.iter().product())
-    };
+    let (q1, q2) = frictionless_of(&c);
     let q3 = epsilon(&wrenches_of(&c, opts));
     Ok(Quality { q1, q2, q3 })
+}
+
+/// Q1 and Q2 alone (the frictionless measures; see [`grasp_quality`]).
+pub fn frictionless_quality(
+    positions: &[Vec3],
+    normals: &[Vec3],
+    center: &Vec3,
+    radius: f64,
+) -> Result<(f64, f64), QualityError> {
+    Ok(frictionless_of(&Contacts::new(
+        positions, normals, center, radius,
+    )?))
+}
+
+/// (Q1, Q2): G's smallest singular value and their product, both 0 past 6 contacts.
+fn frictionless_of(c: &Contacts) -> (f64, f64) {
+    if c.normals.len() > 6 {
+        return (0.0, 0.0);
+    }
+    let s = matrix_of(c).singular_values();
+    (s.min(), s.iter().product())
 }
