@@ -182,6 +182,22 @@ fn the_papers_teddy_and_bottle_grasps() {
 
 mod common;
 
+/// A corpus run: its label, how the planner ended, the trajectory's largest joint step (rad)
+/// and the settled approach's largest departure from δ_f (m).
+type Run = (String, Termination, f64, f64);
+
+/// The labels of `runs` that `fails`, after printing how many of them do not: "N of M {what};
+/// not: [...]".
+fn failing<'a>(runs: &'a [Run], what: &str, fails: impl Fn(&Run) -> bool) -> Vec<&'a String> {
+    let labels: Vec<&String> = runs.iter().filter(|r| fails(r)).map(|r| &r.0).collect();
+    eprintln!(
+        "{} of {} {what}; not: {labels:?}",
+        runs.len() - labels.len(),
+        runs.len()
+    );
+    labels
+}
+
 /// Every genus-0 corpus object, captured at 640x480: three and four fingers. Every final
 /// contact on the final surface and reached within the joint limits (IK residual ≤ 1 mm), the
 /// closed hand on the contacts within 1 mm (in `check`); the approach δ_f ± 2 mm off the
@@ -194,7 +210,7 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
     let Some(dir) = common::corpus() else { return };
     let objects = common::corpus_meshes(&dir, |_, genus0| genus0);
     let hand = Hand::builtin();
-    let runs: Vec<(String, Termination, f64, f64)> = objects
+    let runs: Vec<Run> = objects
         .par_iter()
         .flat_map_iter(|(name, mesh)| {
             let opts = CaptureOptions {
@@ -217,44 +233,23 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
             })
         })
         .collect();
-    let open: Vec<&String> = runs
-        .iter()
-        .filter(|(_, t, _, _)| *t != Termination::Converged)
-        .map(|(label, _, _, _)| label)
-        .collect();
-    // a joint stepping more than 0.25 rad between two samples: the finger changed branch
-    let jumps: Vec<&String> = runs
-        .iter()
-        .filter(|(_, _, jump, _)| *jump > 0.25)
-        .map(|(label, _, _, _)| label)
-        .collect();
+    let open = failing(&runs, "runs converged", |r| r.1 != Termination::Converged);
     // where a contact lies at a pocket of the surface the hold fades out rather than make the
     // path jump across it: at most 2 runs leave δ_f ± 2 mm
-    let departing: Vec<&String> = runs
-        .iter()
-        .filter(|(_, _, _, departure)| *departure > 2e-3)
-        .map(|(label, _, _, _)| label)
-        .collect();
-    eprintln!(
-        "{} of {} settled approaches within δ_f ± 2 mm; not: {departing:?}",
-        runs.len() - departing.len(),
-        runs.len()
-    );
+    let departing = failing(&runs, "settled approaches within δ_f ± 2 mm", |r| {
+        r.3 > 2e-3
+    });
     assert!(departing.len() <= 2, "{departing:?}");
-    eprintln!(
-        "{} of {} trajectories keep every joint step within 0.25 rad; not: {jumps:?}",
-        runs.len() - jumps.len(),
-        runs.len()
+    // a joint stepping more than 0.25 rad between two samples: the finger changed branch
+    let jumps = failing(
+        &runs,
+        "trajectories keep every joint step within 0.25 rad",
+        |r| r.2 > 0.25,
     );
     assert!(
         jumps.len() * 10 <= runs.len(),
         "{} of {} trajectories change branch: {jumps:?}",
         jumps.len(),
-        runs.len()
-    );
-    eprintln!(
-        "{} of {} runs converged; not: {open:?}",
-        runs.len() - open.len(),
         runs.len()
     );
     assert!(

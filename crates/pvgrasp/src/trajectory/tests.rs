@@ -9,15 +9,21 @@ use std::sync::Arc;
 const CENTRE: Vec3 = Vec3::new(0.0, 0.0, 0.05);
 const RADIUS: f64 = 0.04;
 
-/// The planner's grasps on a sphere of radius 4 cm (its surface built directly), started away
-/// from the optimum, and the trajectory generated from them one by one.
-fn sphere_trajectory(fingers: &[usize]) -> (Trajectory, Vec<Grasp>, usize) {
+/// The sphere of radius 4 cm about `CENTRE`, and the membrane's surface on it (built directly).
+fn sphere() -> (Ellipsoid, crate::membrane::Snapshot) {
     let e = Ellipsoid {
         centre: CENTRE,
         axes: Matrix3::from_columns(&[Vec3::z(), Vec3::x(), Vec3::y()]),
         semi_axes: Vec3::repeat(RADIUS),
     };
     let snap = Membrane::on_ellipsoid(&e, MembraneParams::default()).snapshot();
+    (e, snap)
+}
+
+/// The planner's grasps on a sphere of radius 4 cm (its surface built directly), started away
+/// from the optimum, and the trajectory generated from them one by one.
+fn sphere_trajectory(fingers: &[usize]) -> (Trajectory, Vec<Grasp>, usize) {
+    let (e, snap) = sphere();
     let hand = Hand::builtin();
     let table = Some([0.0, 0.0, 1.0, 0.0]);
     let mut pre = preshape_hand(&hand, &e, fingers, table, &Default::default()).unwrap();
@@ -162,12 +168,7 @@ fn the_csv_has_a_row_per_sample_and_finger_ending_on_the_contacts() {
 /// of the third and fourth via points (m), with the via points the hand preshape's contacts on a
 /// sphere turned about its axis by 20° at each step, held on that surface or not.
 fn departure_on_turning_vias(hold: bool) -> f64 {
-    let e = Ellipsoid {
-        centre: CENTRE,
-        axes: Matrix3::from_columns(&[Vec3::z(), Vec3::x(), Vec3::y()]),
-        semi_axes: Vec3::repeat(RADIUS),
-    };
-    let snap = Membrane::on_ellipsoid(&e, MembraneParams::default()).snapshot();
+    let (e, snap) = sphere();
     let hand = Hand::builtin();
     let fingers = [0, 1, 2];
     let pre = preshape_hand(&hand, &e, &fingers, None, &Default::default()).unwrap();
