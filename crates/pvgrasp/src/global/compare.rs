@@ -85,14 +85,14 @@ pub fn table_one(
         let local_ms = t.elapsed().as_secs_f64() * 1e3;
         let quality = plan.quality(&opts.quality).ok();
         let surface = plan.reconstruction.membrane.snapshot();
-        let input = SearchInput {
-            surface: &surface,
-            center_of_mass: plan.reconstruction.center_of_mass,
-            max_radius: plan.reconstruction.max_radius,
+        let input = SearchInput::new(
+            &surface,
+            plan.reconstruction.center_of_mass,
+            plan.reconstruction.max_radius,
             hand,
-            preshape: &plan.hand_preshape,
+            &plan.hand_preshape,
             table,
-        };
+        );
         for measure in Measure::ALL {
             let search_opts = GlobalOptions {
                 measure,

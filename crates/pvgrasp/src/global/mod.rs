@@ -144,6 +144,32 @@ pub struct SearchInput<'a> {
     pub preshape: &'a HandPreshape,
     /// The table plane [a, b, c, d] (unit upward normal), when there is one.
     pub table: Option<[f64; 4]>,
+    /// The normal of the preshape's grasp plane (from the preshape, once).
+    preshape_normal: Vec3,
+}
+
+impl<'a> SearchInput<'a> {
+    /// The search's input: the final `surface`, its c_m `center_of_mass` (m) and largest radius
+    /// ρ `max_radius` (m), the hand and its preshape, the table.
+    pub fn new(
+        surface: &'a Snapshot,
+        center_of_mass: Vec3,
+        max_radius: f64,
+        hand: &'a Hand,
+        preshape: &'a HandPreshape,
+        table: Option<[f64; 4]>,
+    ) -> Self {
+        let preshape_normal = GraspPlane::fit(&preshape.contacts, &-preshape.approach).normal;
+        Self {
+            surface,
+            center_of_mass,
+            max_radius,
+            hand,
+            preshape,
+            table,
+            preshape_normal,
+        }
+    }
 }
 
 /// One evaluated grasp: the hand fits it, `value` is the measure searched.
@@ -207,8 +233,7 @@ impl SearchInput<'_> {
         let p: Vec<Vec3> = points.iter().map(|&k| self.surface.positions[k]).collect();
         let up = -self.preshape.approach;
         let plane = GraspPlane::fit(&p, &up);
-        let preshape = GraspPlane::fit(&self.preshape.contacts, &up);
-        if plane.normal.dot(&preshape.normal).abs() < opts.max_plane_tilt.cos() {
+        if plane.normal.dot(&self.preshape_normal).abs() < opts.max_plane_tilt.cos() {
             return false;
         }
         !opts.through_center_of_mass
@@ -490,7 +515,7 @@ fn random_feasible(input: &SearchInput, opts: &GlobalOptions, eligible: &[usize]
         return Vec::new();
     }
     let positions = &input.surface.positions;
-    let plane_normal = GraspPlane::fit(&input.preshape.contacts, &-input.preshape.approach).normal;
+    let plane_normal = input.preshape_normal;
     let mut found = Vec::new();
     let mut draw = 0u64;
     let batch = 256;

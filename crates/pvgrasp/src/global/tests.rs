@@ -30,14 +30,7 @@ fn setup(n: usize) -> (Snapshot, Vec3, f64, Hand, HandPreshape) {
 #[test]
 fn branch_and_bound_finds_the_best_subset_and_beats_random_grasps() {
     let (snap, c, rho, hand, pre) = setup(3);
-    let input = SearchInput {
-        surface: &snap,
-        center_of_mass: c,
-        max_radius: rho,
-        hand: &hand,
-        preshape: &pre,
-        table: TABLE,
-    };
+    let input = SearchInput::new(&snap, c, rho, &hand, &pre, TABLE);
     for measure in Measure::ALL {
         // a coarse candidate set: looser plane constraints, so that some subsets meet them
         let opts = GlobalOptions {
