@@ -202,9 +202,8 @@ fn failing<'a>(runs: &'a [Run], what: &str, fails: impl Fn(&Run) -> bool) -> Vec
 /// contact on the final surface and reached within the joint limits (IK residual ≤ 1 mm), the
 /// closed hand on the contacts within 1 mm (in `check`); the approach δ_f ± 2 mm off the
 /// surface at rest on all but at most two runs; at least 90% of the trajectories without a joint stepping more than 0.25 rad
-/// between two samples; the planner converged on at least 98% of the runs (on the others the area force
-/// pushes the contacts against the hand's reach and the refinement stalls there; the runs
-/// are printed).
+/// between two samples; the planner converged on every run (where the forces press a contact
+/// against its finger's reach or into a crease, the refinement pins it there).
 #[test]
 fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
     let Some(dir) = common::corpus() else { return };
@@ -253,7 +252,7 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
         runs.len()
     );
     assert!(
-        open.len() * 50 <= runs.len(),
+        open.is_empty(),
         "{} of {} runs did not converge: {open:?}",
         open.len(),
         runs.len()

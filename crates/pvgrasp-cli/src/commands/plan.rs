@@ -173,6 +173,7 @@ pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value
             "refined_steps": plan.refined_steps,
             "converged": plan.termination == Termination::Converged,
             "termination": plan.termination.name(),
+            "pinned": plan.pinned.iter().map(|&(f, why)| json!({"finger": hand.fingers[f].name, "by": why.name()})).collect::<Vec<_>>(),
             "max_tangential_force": g.max_tangential,
             "ik_residual": g.ik_residual,
             "fingers": plan.hand_preshape.fingers.len(),

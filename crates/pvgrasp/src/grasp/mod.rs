@@ -19,7 +19,7 @@ mod parallel;
 use crate::camera::Camera;
 use crate::hand::{preshape_hand, Hand, HandPreshape, HandPreshapeError, PreshapeOptions};
 use crate::membrane::{Membrane, Snapshot};
-use crate::planner::{Grasp, Planner, PlannerParams, Termination};
+use crate::planner::{Grasp, Pin, Planner, PlannerParams, Termination};
 use crate::preshape::Preshape;
 use crate::preshape::PreshapeError;
 use crate::quality::{grasp_quality, Quality, QualityError, QualityOptions};
@@ -148,6 +148,9 @@ pub struct GraspPlan {
     pub termination: Termination,
     pub iterations: usize,
     pub refined_steps: usize,
+    /// The grasping fingers (hand indices) whose contacts the refinement pinned, and why
+    /// (`Planner::pinned`).
+    pub pinned: Vec<(usize, Pin)>,
     pub trajectory: Trajectory,
     pub times: StageTimes,
     /// The kept membrane snapshots (see `GraspOptions::keep_snapshots`), in order.
@@ -298,6 +301,7 @@ struct Planned {
     termination: Termination,
     iterations: usize,
     refined_steps: usize,
+    pinned: Vec<(usize, Pin)>,
 }
 
 impl Planned {
@@ -307,6 +311,7 @@ impl Planned {
             termination,
             iterations: planner.iterations(),
             refined_steps: planner.refined_steps(),
+            pinned: planner.pinned().to_vec(),
         }
     }
 }
@@ -319,6 +324,11 @@ fn finish_plan(
     planned: Planned,
     (trajectory, times, snapshots): (Trajectory, StageTimes, Vec<Snapshot>),
 ) -> GraspPlan {
+    let pinned = planned
+        .pinned
+        .iter()
+        .map(|&(i, why)| (hand_preshape.fingers[i], why))
+        .collect();
     GraspPlan {
         mode,
         reconstruction,
@@ -328,6 +338,7 @@ fn finish_plan(
         termination: planned.termination,
         iterations: planned.iterations,
         refined_steps: planned.refined_steps,
+        pinned,
         trajectory,
         times,
         snapshots,

@@ -49,6 +49,7 @@ mod surface;
 use reach::hold_back;
 pub use surface::{Closest, SurfaceQuery};
 mod refine;
+pub use refine::Pin;
 
 pub use forces::{angle_about, contact_forces, ContactForces, Gains, GraspPlane};
 
@@ -239,6 +240,12 @@ pub struct Planner<'h> {
     /// IK only continues from the present joints, without restarts (another branch of a
     /// finger's IK would make the forces jump between nearby grasps).
     refining: bool,
+    /// The contacts (in contact order) that the refinement pinned, and why.
+    pinned: Vec<(usize, Pin)>,
+    /// Where the palm origin stays (m, world frame) while the refinement has a contact pinned:
+    /// a palm that followed the other contacts would move the pinned finger's base and take it
+    /// out of its reach.
+    palm_held: Option<Vec3>,
     /// Queries on the surface at rest, built on the first step there.
     rest: Option<std::sync::Arc<surface::SurfaceQuery>>,
 }
@@ -285,6 +292,8 @@ impl<'h> Planner<'h> {
             c_m: None,
             refined_steps: 0,
             refining: false,
+            pinned: Vec::new(),
+            palm_held: None,
             rest: None,
         }
     }
@@ -302,6 +311,12 @@ impl<'h> Planner<'h> {
     /// The refinement's steps (0 if it did not run).
     pub fn refined_steps(&self) -> usize {
         self.refined_steps
+    }
+
+    /// The contacts (index in contact order) that the refinement pinned, and why: the final
+    /// forces hold back their f'_i whole (see `refine`).
+    pub fn pinned(&self) -> &[(usize, Pin)] {
+        &self.pinned
     }
 
     /// The intermediate grasps, one per step, in order.

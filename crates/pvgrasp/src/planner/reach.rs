@@ -17,14 +17,18 @@ impl Planner<'_> {
     /// While a finger falls short by more than a quarter of `reach_tolerance`, the palm moves by
     /// the opposite of the fingers' mean shortfall (up to twice, and at most `max_palm_shift`
     /// from the preshape's offset), kept if the worst finger then falls less short; the move
-    /// is remembered for the next steps.
+    /// is remembered for the next steps. A held palm (`Planner::palm_held`) stays where it is.
     pub(super) fn reach(
         &mut self,
         centroid: &Vec3,
         fingertips: &[Vec3],
     ) -> (Isometry3<f64>, f64, Vec<Vec3>) {
-        let mut best = self.reach_with(centroid + self.palm_offset, fingertips, &self.joints);
+        let origin = self.palm_held.unwrap_or(centroid + self.palm_offset);
+        let mut best = self.reach_with(origin, fingertips, &self.joints);
         for _ in 0..2 {
+            if self.palm_held.is_some() {
+                break;
+            }
             if best.1 <= 0.25 * self.params.reach_tolerance || self.params.max_palm_shift <= 0.0 {
                 break;
             }
