@@ -276,10 +276,8 @@ fn run_over_the_corpus() {
         })
         .collect();
     eprintln!("{}", lines.join("\n"));
-    // where a contact lies at a pocket of the surface the hold fades out rather than jump
-    // across it (random_000, random_006): at most two objects
     let off = lines.iter().filter(|l| l.contains("off δ_f")).count();
-    assert!(off <= 2, "{off} objects' approach leaves δ_f ± 2 mm");
+    assert_eq!(off, 0, "{off} objects' approach leaves δ_f ± 2 mm");
     std::fs::remove_dir_all(&dir).ok();
 }
 

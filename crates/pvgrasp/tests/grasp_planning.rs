@@ -201,7 +201,7 @@ fn failing<'a>(runs: &'a [Run], what: &str, fails: impl Fn(&Run) -> bool) -> Vec
 /// Every genus-0 corpus object, captured at 640x480: three and four fingers. Every final
 /// contact on the final surface and reached within the joint limits (IK residual ≤ 1 mm), the
 /// closed hand on the contacts within 1 mm (in `check`); the approach δ_f ± 2 mm off the
-/// surface at rest on all but at most two runs; at least 90% of the trajectories without a joint stepping more than 0.25 rad
+/// surface at rest on every run; at least 90% of the trajectories without a joint stepping more than 0.25 rad
 /// between two samples; the planner converged on every run (where the forces press a contact
 /// against its finger's reach or into a crease, the refinement pins it there).
 #[test]
@@ -233,12 +233,10 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
         })
         .collect();
     let open = failing(&runs, "runs converged", |r| r.1 != Termination::Converged);
-    // where a contact lies at a pocket of the surface the hold fades out rather than make the
-    // path jump across it: at most 2 runs leave δ_f ± 2 mm
     let departing = failing(&runs, "settled approaches within δ_f ± 2 mm", |r| {
         r.3 > 2e-3
     });
-    assert!(departing.len() <= 2, "{departing:?}");
+    assert!(departing.is_empty(), "{departing:?}");
     // a joint stepping more than 0.25 rad between two samples: the finger changed branch
     let jumps = failing(
         &runs,

@@ -487,6 +487,12 @@ impl<'h> Planner<'h> {
     /// Where every contact goes from `grasp` (see the module documentation).
     fn moves(&self, snap: &Snapshot, grasp: &Grasp) -> Vec<usize> {
         let eps = self.params.gains.epsilon_f;
+        let delta = self.params.safety_distance;
+        // on the surface at rest, a contact does not enter a pocket too narrow for the
+        // fingertip to hover δ_f off both its walls (it may leave one it is in)
+        let rest = self.rest.as_ref().filter(|q| q.step() == snap.step);
+        let fits =
+            |k: usize| rest.is_none_or(|q| q.fits(&snap.positions[k], &snap.normals[k], delta));
         let mut points = self.points.clone();
         for i in 0..points.len() {
             let f = grasp.forces[i].free;
@@ -494,6 +500,7 @@ impl<'h> Planner<'h> {
                 continue;
             }
             let here = snap.positions[points[i]];
+            let fits_here = fits(points[i]);
             let mut options: Vec<(f64, usize)> = snap
                 .grid
                 .ring(points[i])
@@ -506,7 +513,7 @@ impl<'h> Planner<'h> {
                 .collect();
             options.sort_by(|a, b| b.0.total_cmp(&a.0));
             for (_, k) in options {
-                if points.contains(&k) {
+                if points.contains(&k) || (fits_here && !fits(k)) {
                     continue;
                 }
                 let mut trial = points.clone();

@@ -48,8 +48,9 @@ const STUCK_STEPS: usize = 20;
 pub enum Pin {
     /// Every step along f'_i took the finger out of its reach.
     Reach,
-    /// f'_i pressed the contact into a concave crease of the surface: the projection on the
-    /// surface brought it back step after step.
+    /// f'_i pressed the contact into a concave crease of the surface (the projection on the
+    /// surface brought it back step after step), or into a pocket too narrow for the
+    /// fingertip.
     Surface,
 }
 
@@ -70,6 +71,12 @@ impl Planner<'_> {
         hold_pinned(grasp, pinned);
         self.palm_held = Some(grasp.palm.translation.vector);
     }
+}
+
+/// Whether contact `i` of `grasp` lies where its fingertip cannot hover `delta` (m) off the
+/// whole surface (its standoff is at the cap, `SurfaceQuery::standoff`).
+fn blocked(grasp: &Grasp, i: usize, delta: f64) -> bool {
+    grasp.standoffs[i] >= 2.0 * delta
 }
 
 /// Holds back all of f'_i of the contacts `pinned` (in contact order), and updates the
@@ -149,16 +156,27 @@ impl Planner<'_> {
             next.points = points;
             hold_pinned(&mut next, &pinned);
             let tolerance = self.params.reach_tolerance;
-            if next.ik_residual > current.ik_residual.max(tolerance) {
-                // the step leaves a finger's reach: shorter steps, from where it was; steps a
-                // thousand times shorter still leave it: the fingers that leave are pinned
+            let delta = self.params.safety_distance;
+            // a contact that steps into a pocket too narrow for its fingertip
+            let enters = |i: usize| blocked(&next, i, delta) && !blocked(&current, i, delta);
+            let entering = (0..pinned.len()).any(enters);
+            if next.ik_residual > current.ik_residual.max(tolerance) || entering {
+                // the step leaves a finger's reach or enters a pocket: shorter steps, from where
+                // it was; steps a thousand times shorter still do: those contacts are pinned
                 rate *= 0.5;
                 if rate < PIN_AFTER * self.params.refine_rate {
                     let mut more = false;
                     for (i, pin) in pinned.iter_mut().enumerate() {
                         let (now, was) = (&next.shortfalls[i], &current.shortfalls[i]);
-                        if pin.is_none() && now.norm() > was.norm().max(tolerance) {
-                            *pin = Some(Pin::Reach);
+                        let why = if now.norm() > was.norm().max(tolerance) {
+                            Some(Pin::Reach)
+                        } else if enters(i) {
+                            Some(Pin::Surface)
+                        } else {
+                            None
+                        };
+                        if pin.is_none() && why.is_some() {
+                            *pin = why;
                             more = true;
                         }
                     }

@@ -89,16 +89,28 @@ impl SurfaceQuery {
     /// a crease (there the point `delta` along the averaged normal comes nearer the faces
     /// beside it), at most 2 `delta`; to 0.1 mm.
     pub fn standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> f64 {
+        self.clear_standoff(p, v, delta).unwrap_or(2.0 * delta)
+    }
+
+    /// Whether a fingertip fits at `p` (m; unit normal `v`): some offset up to 2 `delta` along
+    /// `v` is `delta` from the whole surface. Not in a pocket narrower than about 2 `delta`,
+    /// where the far wall is nearer.
+    pub fn fits(&self, p: &Vec3, v: &Vec3, delta: f64) -> bool {
+        self.clear_standoff(p, v, delta).is_some()
+    }
+
+    /// `standoff`, or `None` when no offset up to 2 `delta` clears the surface.
+    fn clear_standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> Option<f64> {
         let short = |t: f64| self.distance(&(p + v * t)) < delta - 1e-4;
         if !short(delta) {
-            return delta;
+            return Some(delta);
         }
         let (mut lo, mut hi) = (delta, delta);
         while short(hi) {
             lo = hi;
             hi += 0.25 * delta;
             if hi > 2.0 * delta {
-                return 2.0 * delta;
+                return None;
             }
         }
         while hi - lo > 1e-4 {
@@ -109,6 +121,6 @@ impl SurfaceQuery {
                 hi = mid;
             }
         }
-        hi
+        Some(hi)
     }
 }
