@@ -32,6 +32,7 @@ pub mod capture;
 pub mod fidelity;
 pub mod global;
 pub mod grasp;
+pub mod grip;
 pub mod hand;
 pub mod membrane;
 pub mod mesh;

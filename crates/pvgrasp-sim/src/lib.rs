@@ -1,0 +1,359 @@
+//! pvgrasp-sim: executes a planned grasp in a physics engine (rapier3d), as the paper executes
+//! it on a real hand (§VI–VII): the fingertips follow the planned approach and closing, press
+//! on the object under force control (§VI's interaction control), then the table is taken
+//! away and the hand lifts the object 10 cm and shakes it. The grasp holds when, at the end,
+//! the object has moved relative to the hand by less than 1 cm and 15°.
+//!
+//! The fingertips are spheres of the hand's fingertip radius (dynamic bodies of `tip_mass`,
+//! without gravity), each hanging from its finger — a kinematic body the hand carries — by a
+//! prismatic joint along its contact's pressing direction −n, whose motor is the impedance law
+//! F = K (depth − s) − D ṡ (s the fingertip's travel past its finger, `stiffness` K,
+//! `damping` D): the normal force is regulated, the finger holds its place across it (an
+//! isotropic spring toward a point inside the object let the fingertips slide round it when
+//! the hand turned). Up to the closed grasp the fingers follow the planned fingertip centres
+//! with depth 0; then (squeeze, lift, shake) they stay at the contacts, carried by the hand's
+//! motion M(t) (`motion`), and press with about K · depth. While they squeeze, `depth` follows
+//! the measured contact force toward the force set-point (an integral force loop with time
+//! constant `force_time`), so that the normal force settles at the set-point even though the
+//! true surface lies inside the reconstructed one the contact was planned on; then it stays
+//! (a force loop left running has no stiffness left against a load that pushes the object
+//! between opposed fingers: the object walked out of the grasp in the shake).
+//!
+//! The optional whole-hand mode adds the finger links as kinematic capsules following the
+//! planned joints (then M(t)), so that a link that hits the object counts.
+//!
+//! Fixed time step, one thread, rapier's enhanced determinism: the outcome does not depend on
+//! the machine's load.
+
+pub mod motion;
+pub mod path;
+pub mod scene;
+
+use motion::{HandMotion, Shake};
+use nalgebra::Vector3;
+use path::HandPath;
+use path::Link;
+use pvgrasp::mesh::Mesh;
+use scene::{object_shape, Scene, SceneSpec};
+
+/// The simulation's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimOptions {
+    /// The object's mass (kg) and the friction coefficient μ of every contact.
+    pub mass: f64,
+    pub mu: f64,
+    /// The time step (s).
+    pub dt: f64,
+    /// K (N/m) and D (N s/m) of the impedance law along the pressing direction, and the
+    /// fingertips' mass (kg).
+    pub stiffness: f64,
+    pub damping: f64,
+    pub tip_mass: f64,
+    /// The force loop's time constant (s) during the squeeze.
+    pub force_time: f64,
+    /// The planned approach and closing are compressed to at most these (s).
+    pub approach_time: f64,
+    pub closing_time: f64,
+    /// How long the fingers press before the lift (s).
+    pub squeeze_time: f64,
+    /// Lift height (m) and time (s), the shake, and the hold after it (s).
+    pub lift_height: f64,
+    pub lift_time: f64,
+    pub shake: Shake,
+    pub hold_time: f64,
+    /// Simulate the finger links too (kinematic capsules).
+    pub whole_hand: bool,
+    /// VHACD's voxel resolution for single meshes.
+    pub vhacd_resolution: u32,
+    /// The success thresholds: the object's motion relative to the hand (m, degrees).
+    pub max_drift: f64,
+    pub max_rotation_deg: f64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            mass: 0.1,
+            mu: 0.5,
+            dt: 1.0 / 240.0,
+            stiffness: 1000.0,
+            damping: 20.0,
+            tip_mass: 0.05,
+            force_time: 0.05,
+            approach_time: 2.0,
+            closing_time: 2.0,
+            squeeze_time: 0.5,
+            lift_height: 0.1,
+            lift_time: 1.0,
+            shake: Shake::default(),
+            hold_time: 0.5,
+            whole_hand: false,
+            vhacd_resolution: 32,
+            max_drift: 0.01,
+            max_rotation_deg: 15.0,
+        }
+    }
+}
+
+/// The closed grasp the fingers press at: per finger, its contact (m), outward unit normal and
+/// normal-force set-point (N), world frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Closure {
+    pub contacts: Vec<Vector3<f64>>,
+    pub normals: Vec<Vector3<f64>>,
+    pub set_points: Vec<f64>,
+}
+
+/// Where a simulation ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// The grasp held to the end.
+    Held,
+    /// The object slipped or was pushed away while the fingers closed and pressed.
+    Closing,
+    /// It was dropped while the hand lifted.
+    Lift,
+    /// It was lost during the shake (or the hold after it).
+    Shake,
+}
+
+impl Phase {
+    /// The name in grasp.json (`held`, `closing`, `lift`, `shake`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Phase::Held => "held",
+            Phase::Closing => "closing",
+            Phase::Lift => "lift",
+            Phase::Shake => "shake",
+        }
+    }
+}
+
+/// What happened.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimOutcome {
+    pub success: bool,
+    pub phase: Phase,
+    /// The object's motion relative to the hand from the lift's start to the end, or to where
+    /// it failed (m, degrees).
+    pub drift_m: f64,
+    pub rotation_deg: f64,
+    /// The largest force between a fingertip and the object (N).
+    pub peak_force_n: f64,
+    /// Per finger, the mean contact force over the last 0.1 s of the squeeze (N).
+    pub squeeze_forces: Vec<f64>,
+    /// Steps taken and simulated time (s).
+    pub steps: usize,
+    pub time_s: f64,
+}
+
+/// Why a simulation could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("simulation: the object mesh has no convex part")]
+    NoShape,
+    #[error("simulation: {0}")]
+    Invalid(String),
+}
+
+/// Executes `closure` on `object` (its true mesh, m, +z up, resting on z = 0), the fingertips
+/// following `path` (see the crate documentation).
+pub fn simulate(
+    object: &Mesh,
+    path: &HandPath,
+    closure: &Closure,
+    opts: &SimOptions,
+) -> Result<SimOutcome, SimError> {
+    let n = closure.contacts.len();
+    if path.times.is_empty()
+        || path.fingertips.iter().any(|f| f.len() != n)
+        || closure.normals.len() != n
+        || closure.set_points.len() != n
+    {
+        return Err(SimError::Invalid(
+            "the path, contacts, normals and set-points disagree on the fingers".to_string(),
+        ));
+    }
+    let shape = object_shape(object, opts.vhacd_resolution).ok_or(SimError::NoShape)?;
+    let no_links: Vec<Vec<Link>> = Vec::new();
+    let start_links = path.links_at(0.0);
+    // each finger presses along −n of its contact, from the start
+    let press: Vec<Vector3<f64>> = closure.normals.iter().map(|v| -v.normalize()).collect();
+    let mut scene = Scene::new(&SceneSpec {
+        shape,
+        mass: opts.mass,
+        mu: opts.mu,
+        dt: opts.dt,
+        tips: &path.fingertips[0],
+        press: &press,
+        tip_radius: path.fingertip_radius,
+        tip_mass: opts.tip_mass,
+        stiffness: opts.stiffness,
+        damping: opts.damping,
+        links: if opts.whole_hand {
+            &start_links
+        } else {
+            &no_links
+        },
+    });
+    let mut run = Run {
+        opts,
+        steps: 0,
+        peak: 0.0,
+    };
+    let initial = scene.object_pose();
+    let center = scene.object_center();
+    // approach and closing along the plan, the motors holding the fingertips at their bases
+    let t_close = path.duration();
+    let zero = vec![0.0; n];
+    while (run.steps as f64) * opts.dt < t_close {
+        let t = (run.steps + 1) as f64 * opts.dt;
+        let links = opts.whole_hand.then(|| path.links_at(t));
+        run.step(
+            &mut scene,
+            &path.fingertips_at(t),
+            &press,
+            &zero,
+            links.as_deref(),
+        );
+    }
+    // squeeze: the motors press past the contacts, the depth following the force set-points
+    let closed_links = path.links_at(t_close);
+    let bases: Vec<Vector3<f64>> = (0..n)
+        .map(|i| closure.contacts[i] + closure.normals[i] * path.fingertip_radius)
+        .collect();
+    let mut depth: Vec<f64> = closure
+        .set_points
+        .iter()
+        .map(|f| f / opts.stiffness)
+        .collect();
+    let squeeze_steps = (opts.squeeze_time / opts.dt).round() as usize;
+    let mut squeeze_forces = vec![0.0; n];
+    let tail = (0.1 / opts.dt).round().max(1.0) as usize;
+    for k in 0..squeeze_steps {
+        let links = opts.whole_hand.then(|| closed_links.clone());
+        run.step(&mut scene, &bases, &press, &depth, links.as_deref());
+        for (i, d) in depth.iter_mut().enumerate() {
+            let f = scene.tip_force(i);
+            track_force(d, f, closure.set_points[i], opts);
+            if k + tail >= squeeze_steps {
+                squeeze_forces[i] += f / tail as f64;
+            }
+        }
+    }
+    let grasped = scene.object_pose();
+    let (moved, turned) = motion_between(&initial, &grasped, &center);
+    if moved > opts.max_drift || turned > opts.max_rotation_deg {
+        return Ok(run.outcome(Phase::Closing, moved, turned, squeeze_forces));
+    }
+    // lift, shake, hold: the hand carries the bases and links by M(t)
+    scene.remove_table();
+    let motion = HandMotion {
+        lift_height: opts.lift_height,
+        lift_time: opts.lift_time,
+        shake: opts.shake,
+        hold_time: opts.hold_time,
+        center: closure.contacts.iter().sum::<Vector3<f64>>() / n as f64,
+    };
+    let lift_steps = (motion.end() / opts.dt).round() as usize;
+    let mut worst = (0.0, 0.0);
+    for k in 0..lift_steps {
+        let t = (k + 1) as f64 * opts.dt;
+        let m = motion.at(t);
+        let point = |v: &Vector3<f64>| (m * nalgebra::Point3::from(*v)).coords;
+        let carried: Vec<Vector3<f64>> = bases.iter().map(point).collect();
+        let pressing: Vec<Vector3<f64>> = press.iter().map(|v| m * v).collect();
+        let links: Option<Vec<Vec<Link>>> = opts.whole_hand.then(|| {
+            closed_links
+                .iter()
+                .map(|f| {
+                    f.iter()
+                        .map(|l| Link {
+                            a: point(&l.a),
+                            b: point(&l.b),
+                            radius: l.radius,
+                        })
+                        .collect()
+                })
+                .collect()
+        });
+        run.step(&mut scene, &carried, &pressing, &depth, links.as_deref());
+        let relative = m.inverse() * scene.object_pose();
+        worst = motion_between(&grasped, &relative, &center);
+        if worst.0 > opts.max_drift || worst.1 > opts.max_rotation_deg {
+            let phase = if t <= motion.shake_start() {
+                Phase::Lift
+            } else {
+                Phase::Shake
+            };
+            return Ok(run.outcome(phase, worst.0, worst.1, squeeze_forces));
+        }
+    }
+    Ok(run.outcome(Phase::Held, worst.0, worst.1, squeeze_forces))
+}
+
+/// How far the object's centre of mass `local` (m, object frame) moved (m) and how far the
+/// object turned (degrees) from pose `a` to pose `b` (object → world, or object → hand).
+fn motion_between(
+    a: &nalgebra::Isometry3<f64>,
+    b: &nalgebra::Isometry3<f64>,
+    local: &nalgebra::Point3<f64>,
+) -> (f64, f64) {
+    (
+        (b * local - a * local).norm(),
+        a.rotation.angle_to(&b.rotation).to_degrees(),
+    )
+}
+
+/// The force loop: `depth` (m) moves by (set-point − measured) / K over `force_time`, within
+/// [0, 3 cm].
+fn track_force(depth: &mut f64, measured: f64, set_point: f64, opts: &SimOptions) {
+    *depth += (set_point - measured) / opts.stiffness * (opts.dt / opts.force_time);
+    *depth = depth.clamp(0.0, 0.03);
+}
+
+/// The stepping state shared by the phases.
+struct Run<'a> {
+    opts: &'a SimOptions,
+    steps: usize,
+    peak: f64,
+}
+
+impl Run<'_> {
+    /// One step, the fingers' bases moved to `bases` with pressing directions `press` and
+    /// motor targets `depth` (m) for its end, the links (if any) to `links`.
+    fn step(
+        &mut self,
+        scene: &mut Scene,
+        bases: &[Vector3<f64>],
+        press: &[Vector3<f64>],
+        depth: &[f64],
+        links: Option<&[Vec<Link>]>,
+    ) {
+        let o = self.opts;
+        for i in 0..bases.len() {
+            scene.drive(i, &bases[i], &press[i], depth[i], o.stiffness, o.damping);
+        }
+        if let Some(l) = links {
+            scene.move_links(l);
+        }
+        scene.world.step();
+        self.steps += 1;
+        for i in 0..scene.tips.len() {
+            self.peak = self.peak.max(scene.tip_force(i));
+        }
+    }
+
+    fn outcome(&self, phase: Phase, drift: f64, rotation: f64, squeeze: Vec<f64>) -> SimOutcome {
+        SimOutcome {
+            success: phase == Phase::Held,
+            phase,
+            drift_m: drift,
+            rotation_deg: rotation,
+            peak_force_n: self.peak,
+            squeeze_forces: squeeze,
+            steps: self.steps,
+            time_s: self.steps as f64 * self.opts.dt,
+        }
+    }
+}

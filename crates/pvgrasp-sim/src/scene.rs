@@ -1,0 +1,302 @@
+//! The rapier3d scene: the table, the object (its true mesh as convex parts), the fingertip
+//! spheres and, for the whole-hand option, the finger links as capsules.
+//!
+//! Each fingertip hangs from a kinematic body that the hand carries (its finger, `base`) by a
+//! prismatic joint along the pressing direction whose motor is a spring-damper (rapier's
+//! force-based joint motor: stiffness in N/m, damping in N s/m): the impedance law along the
+//! normal, the finger rigid across it. The motor's target is how far past the base the
+//! fingertip should be (`depth`).
+//!
+//! The object: a multi-part mesh is the union of its parts (objects README), each taken as its
+//! convex hull; a single mesh is decomposed into convex parts by parry3d's VHACD. One
+//! compound collider, its density set so that the object weighs `mass`.
+//!
+//! Collision groups: the object touches everything; the table the object and the fingertips;
+//! the links only the object (they would otherwise fight the fingertips they carry).
+
+use crate::path::Link;
+use nalgebra::{Isometry3, Vector3};
+use pvgrasp::mesh::Mesh;
+use rapier3d_f64::parry::transformation::vhacd::VHACDParameters;
+use rapier3d_f64::prelude::*;
+
+const OBJECT: Group = Group::GROUP_1;
+const TABLE: Group = Group::GROUP_2;
+const TIPS: Group = Group::GROUP_3;
+const LINKS: Group = Group::GROUP_4;
+
+/// A single mesh whose convex hull is at most this much larger (by volume) is taken as convex.
+const CONVEX_TOLERANCE: f64 = 1.02;
+
+/// A nalgebra vector as rapier's.
+pub fn vector(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x, v.y, v.z)
+}
+
+/// A rapier vector as nalgebra's.
+pub fn from_vector(v: Vector) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// A rapier pose as a nalgebra isometry.
+pub fn from_pose(p: &Pose) -> Isometry3<f64> {
+    let r = p.rotation;
+    Isometry3::from_parts(
+        nalgebra::Translation3::from(from_vector(p.translation)),
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z)),
+    )
+}
+
+/// A nalgebra isometry as a rapier pose.
+fn pose(iso: &Isometry3<f64>) -> Pose {
+    let q = iso.rotation.quaternion();
+    Pose::from_parts(
+        vector(&iso.translation.vector),
+        Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+    )
+}
+
+/// The object's shape: its parts' convex hulls; a single mesh's hull when it is convex (within
+/// 2% of volume), else its VHACD decomposition at `resolution` voxels along its longest side. `None` when no part has a hull.
+pub fn object_shape(mesh: &Mesh, resolution: u32) -> Option<SharedShape> {
+    let point = |i: u32| vector(&mesh.vertices[i as usize]);
+    if mesh.parts.len() > 1 {
+        let parts: Vec<(Pose, SharedShape)> = mesh
+            .parts
+            .iter()
+            .filter_map(|r| {
+                let points: Vec<Vector> = mesh.triangles[r.clone()]
+                    .iter()
+                    .flatten()
+                    .map(|&i| point(i))
+                    .collect();
+                SharedShape::convex_hull(&points).map(|s| (Pose::IDENTITY, s))
+            })
+            .collect();
+        return (!parts.is_empty()).then(|| SharedShape::compound(parts));
+    }
+    let vertices: Vec<Vector> = mesh.vertices.iter().map(vector).collect();
+    // a convex mesh is its own hull (VHACD's voxels would only roughen its faces)
+    let volume = pvgrasp::mesh::measure::signed_volume_of_part(mesh, 0..mesh.triangles.len()).abs();
+    if let Some(hull) = SharedShape::convex_hull(&vertices) {
+        if hull.mass_properties(1.0).mass() <= CONVEX_TOLERANCE * volume {
+            return Some(hull);
+        }
+    }
+    let params = VHACDParameters {
+        resolution,
+        ..VHACDParameters::default()
+    };
+    Some(SharedShape::convex_decomposition_with_params(
+        &vertices,
+        &mesh.triangles,
+        &params,
+    ))
+}
+
+/// The handles of the scene's bodies and colliders.
+pub struct Scene {
+    pub world: PhysicsWorld,
+    pub object: RigidBodyHandle,
+    pub object_collider: ColliderHandle,
+    pub table: Option<ColliderHandle>,
+    pub tips: Vec<RigidBodyHandle>,
+    pub tip_colliders: Vec<ColliderHandle>,
+    /// Per fingertip, the kinematic body it hangs from and the joint.
+    pub bases: Vec<RigidBodyHandle>,
+    pub joints: Vec<ImpulseJointHandle>,
+    /// Per finger, its links' kinematic bodies and their lengths (m).
+    pub links: Vec<Vec<(RigidBodyHandle, f64)>>,
+}
+
+/// What the scene is built from.
+pub struct SceneSpec<'a> {
+    pub shape: SharedShape,
+    /// m (kg), μ, the time step (s).
+    pub mass: f64,
+    pub mu: f64,
+    pub dt: f64,
+    /// The fingertips' starting centres (m) and pressing directions (unit, world frame), radius
+    /// (m) and mass (kg).
+    pub tips: &'a [Vector3<f64>],
+    pub press: &'a [Vector3<f64>],
+    pub tip_radius: f64,
+    pub tip_mass: f64,
+    /// The joint motor's stiffness (N/m) and damping (N s/m).
+    pub stiffness: f64,
+    pub damping: f64,
+    /// Per finger, its links at the start (empty: fingertips only).
+    pub links: &'a [Vec<Link>],
+}
+
+impl Scene {
+    /// The scene of `spec` (see the module documentation); gravity 9.81 m/s² along −z.
+    pub fn new(spec: &SceneSpec) -> Self {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -pvgrasp::grip::GRAVITY);
+        world.integration_parameters.dt = spec.dt;
+        let groups = |member: Group, filter: Group| {
+            InteractionGroups::new(member, filter, InteractionTestMode::And)
+        };
+        let ground = world.insert_body(RigidBodyBuilder::fixed());
+        let table = world.insert_collider(
+            ColliderBuilder::cuboid(1.0, 1.0, 0.05)
+                .translation(Vector::new(0.0, 0.0, -0.05))
+                .friction(spec.mu)
+                .collision_groups(groups(TABLE, OBJECT | TIPS)),
+            Some(ground),
+        );
+        let volume = spec.shape.mass_properties(1.0).mass().max(1e-12);
+        let object = world.insert_body(RigidBodyBuilder::dynamic().can_sleep(false));
+        let object_collider = world.insert_collider(
+            ColliderBuilder::new(spec.shape.clone())
+                .density(spec.mass / volume)
+                .friction(spec.mu)
+                .collision_groups(groups(OBJECT, Group::ALL)),
+            Some(object),
+        );
+        let ball = 4.0 / 3.0 * std::f64::consts::PI * spec.tip_radius.powi(3);
+        let mut tips = Vec::new();
+        let mut tip_colliders = Vec::new();
+        let mut bases = Vec::new();
+        let mut joints = Vec::new();
+        for (c, d) in spec.tips.iter().zip(spec.press) {
+            let start = finger_pose(c, d);
+            let base =
+                world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(pose(&start)));
+            let body = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(pose(&start))
+                    .gravity_scale(0.0)
+                    .can_sleep(false),
+            );
+            let collider = world.insert_collider(
+                ColliderBuilder::ball(spec.tip_radius)
+                    .density(spec.tip_mass / ball)
+                    .friction(spec.mu)
+                    .collision_groups(groups(TIPS, OBJECT | TABLE)),
+                Some(body),
+            );
+            let joint = PrismaticJointBuilder::new(Vector::X)
+                .limits([-0.02, 0.05])
+                .motor_model(MotorModel::ForceBased)
+                .motor_position(0.0, spec.stiffness, spec.damping);
+            joints.push(world.insert_impulse_joint(base, body, joint));
+            tips.push(body);
+            tip_colliders.push(collider);
+            bases.push(base);
+        }
+        let mut links = Vec::new();
+        for finger in spec.links {
+            let mut bodies = Vec::new();
+            for l in finger {
+                let length = (l.b - l.a).norm();
+                let body = world.insert_body(
+                    RigidBodyBuilder::kinematic_position_based().pose(pose(&link_pose(l))),
+                );
+                world.insert_collider(
+                    ColliderBuilder::capsule_z(0.5 * length, l.radius)
+                        .friction(spec.mu)
+                        .collision_groups(groups(LINKS, OBJECT)),
+                    Some(body),
+                );
+                bodies.push((body, length));
+            }
+            links.push(bodies);
+        }
+        Scene {
+            world,
+            object,
+            object_collider,
+            table: Some(table),
+            tips,
+            tip_colliders,
+            bases,
+            joints,
+            links,
+        }
+    }
+
+    /// Takes the table away (before the lift).
+    pub fn remove_table(&mut self) {
+        if let Some(t) = self.table.take() {
+            self.world.remove_collider(t);
+        }
+    }
+
+    /// Drives fingertip `i` at the next step: its base to `center` (m) with pressing direction
+    /// `press` (unit), both world frame, and the motor's target `depth` (m past the base).
+    pub fn drive(
+        &mut self,
+        i: usize,
+        center: &Vector3<f64>,
+        press: &Vector3<f64>,
+        depth: f64,
+        stiffness: f64,
+        damping: f64,
+    ) {
+        let p = finger_pose(center, press);
+        self.world.bodies[self.bases[i]].set_next_kinematic_position(pose(&p));
+        if let Some(j) = self.world.impulse_joints.get_mut(self.joints[i], true) {
+            j.data
+                .set_motor_position(JointAxis::LinX, depth, stiffness, damping);
+        }
+    }
+
+    /// Where fingertip `i` is (m, world frame).
+    pub fn tip(&self, i: usize) -> Vector3<f64> {
+        from_vector(self.world.bodies[self.tips[i]].translation())
+    }
+
+    /// Moves the links' kinematic bodies to `links` at the next step.
+    pub fn move_links(&mut self, links: &[Vec<Link>]) {
+        for (bodies, finger) in self.links.iter().zip(links) {
+            for ((body, _), l) in bodies.iter().zip(finger) {
+                self.world.bodies[*body].set_next_kinematic_position(pose(&link_pose(l)));
+            }
+        }
+    }
+
+    /// The object's centre of mass in its own frame (m).
+    pub fn object_center(&self) -> nalgebra::Point3<f64> {
+        let c = self.world.bodies[self.object]
+            .mass_properties()
+            .local_mprops
+            .local_com;
+        nalgebra::Point3::new(c.x, c.y, c.z)
+    }
+
+    /// The object's pose (object → world).
+    pub fn object_pose(&self) -> Isometry3<f64> {
+        from_pose(self.world.bodies[self.object].position())
+    }
+
+    /// The force between fingertip `i` and the object over the last step (N): the contact
+    /// impulses over the time step.
+    pub fn tip_force(&self, i: usize) -> f64 {
+        self.world
+            .narrow_phase
+            .contact_pair(self.tip_colliders[i], self.object_collider)
+            .map_or(0.0, |p| p.total_impulse_magnitude())
+            / self.world.integration_parameters.dt
+    }
+}
+
+/// A finger's base pose: at `center`, its x axis along the unit pressing direction `press`.
+fn finger_pose(center: &Vector3<f64>, press: &Vector3<f64>) -> Isometry3<f64> {
+    let turn =
+        nalgebra::UnitQuaternion::rotation_between(&Vector3::x(), press).unwrap_or_else(|| {
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+        });
+    Isometry3::from_parts(nalgebra::Translation3::from(*center), turn)
+}
+
+/// The pose of a link's capsule body: at the segment's middle, its z axis along the segment.
+fn link_pose(l: &Link) -> Isometry3<f64> {
+    let axis = l.b - l.a;
+    let turn =
+        nalgebra::UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        });
+    Isometry3::from_parts(nalgebra::Translation3::from((l.a + l.b) * 0.5), turn)
+}

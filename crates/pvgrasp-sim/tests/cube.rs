@@ -1,0 +1,115 @@
+//! The simulation tells a good grasp from a bad one: three fingers 120° apart around a cube's
+//! middle, pressing with the grip-force optimisation's set-points, hold it through the lift
+//! and the shake; two fingers on one side of it do not.
+
+use nalgebra::Vector3;
+use pvgrasp::grip::{grip_forces, GripOptions};
+use pvgrasp::mesh::builtin::cuboid;
+use pvgrasp_sim::path::HandPath;
+use pvgrasp_sim::{simulate, Closure, Phase, SimOptions};
+
+const SIDE: f64 = 0.06;
+const RADIUS: f64 = 0.01;
+
+/// Fingertips that start 3 cm off `contacts` along their normals and close onto them in 1 s.
+fn straight_in(contacts: &[Vector3<f64>], normals: &[Vector3<f64>]) -> HandPath {
+    let at = |off: f64| -> Vec<Vector3<f64>> {
+        contacts
+            .iter()
+            .zip(normals)
+            .map(|(c, n)| c + n * (RADIUS + off))
+            .collect()
+    };
+    HandPath {
+        times: vec![0.0, 1.0],
+        fingertips: vec![at(0.03), at(0.0)],
+        links: vec![vec![Vec::new(); contacts.len()]; 2],
+        palms: vec![nalgebra::Isometry3::identity(); 2],
+        fingertip_radius: RADIUS,
+    }
+}
+
+/// The contact where the ray from the cube's centre (at half height) at angle `a` (rad) about
+/// +z leaves it, and the face's normal.
+fn on_cube(a: f64) -> (Vector3<f64>, Vector3<f64>) {
+    let d = Vector3::new(a.cos(), a.sin(), 0.0);
+    let h = SIDE / 2.0;
+    let (normal, s) = if d.x.abs() >= d.y.abs() {
+        (Vector3::new(d.x.signum(), 0.0, 0.0), h / d.x.abs())
+    } else {
+        (Vector3::new(0.0, d.y.signum(), 0.0), h / d.y.abs())
+    };
+    (Vector3::new(0.0, 0.0, h) + d * s, normal)
+}
+
+#[test]
+fn three_fingers_round_a_cube_hold_it_and_two_on_one_side_do_not() {
+    let cube = cuboid(Vector3::new(SIDE, SIDE, SIDE));
+    let center = Vector3::new(0.0, 0.0, SIDE / 2.0);
+    let opts = SimOptions::default();
+    let (contacts, normals): (Vec<_>, Vec<_>) = (0..3)
+        .map(|k| on_cube(std::f64::consts::TAU * k as f64 / 3.0))
+        .unzip();
+    let grip = grip_forces(&contacts, &normals, &center, SIDE, &GripOptions::default()).unwrap();
+    let good = simulate(
+        &cube,
+        &straight_in(&contacts, &normals),
+        &Closure {
+            contacts: contacts.clone(),
+            normals: normals.clone(),
+            set_points: grip.set_points.clone(),
+        },
+        &opts,
+    )
+    .unwrap();
+    eprintln!("good: {good:?}, set-points {:?}", grip.set_points);
+    assert!(good.success, "{good:?}");
+    assert!(good.drift_m < 0.01 && good.rotation_deg < 15.0);
+    // the force loop brings each finger's normal force to its set-point
+    for (f, s) in good.squeeze_forces.iter().zip(&grip.set_points) {
+        assert!(
+            (f - s).abs() < 0.25 * s,
+            "{f} N against a set-point of {s} N"
+        );
+    }
+
+    // two fingers side by side on the +x face
+    let contacts = vec![
+        Vector3::new(SIDE / 2.0, 0.015, SIDE / 2.0),
+        Vector3::new(SIDE / 2.0, -0.015, SIDE / 2.0),
+    ];
+    let normals = vec![Vector3::x(); 2];
+    assert!(grip_forces(&contacts, &normals, &center, SIDE, &GripOptions::default()).is_err());
+    let bad = simulate(
+        &cube,
+        &straight_in(&contacts, &normals),
+        &Closure {
+            contacts: contacts.clone(),
+            normals: normals.clone(),
+            set_points: vec![2.0, 2.0],
+        },
+        &opts,
+    )
+    .unwrap();
+    eprintln!("bad: {bad:?}");
+    assert!(!bad.success, "{bad:?}");
+    assert_ne!(bad.phase, Phase::Held);
+}
+
+#[test]
+fn the_outcome_is_the_same_on_every_run() {
+    let cube = cuboid(Vector3::new(SIDE, SIDE, SIDE));
+    let (contacts, normals): (Vec<_>, Vec<_>) = (0..3)
+        .map(|k| on_cube(std::f64::consts::TAU * k as f64 / 3.0))
+        .unzip();
+    let closure = Closure {
+        contacts: contacts.clone(),
+        normals: normals.clone(),
+        set_points: vec![1.5; 3],
+    };
+    let path = straight_in(&contacts, &normals);
+    let opts = SimOptions::default();
+    let a = simulate(&cube, &path, &closure, &opts).unwrap();
+    let b = simulate(&cube, &path, &closure, &opts).unwrap();
+    assert_eq!(a, b);
+}
