@@ -37,6 +37,8 @@ enum Command {
     Hand(commands::hand::Args),
     /// Table I (§VII-C): the local parallel grasp against the global serial optimum of Q1-Q3.
     Compare(commands::compare::Args),
+    /// Render, plan, simulate and measure every object of a corpus (eval.json, eval.md).
+    Eval(commands::eval::Args),
     /// Q1, Q2, Q3 of grasp.json files, one {"q1":..,"q2":..,"q3":..} line each (§VII-C).
     Quality(commands::quality::Args),
 }
@@ -62,6 +64,7 @@ fn main() -> ExitCode {
         Command::Hand(a) => commands::hand::run(a),
         Command::Quality(a) => commands::quality::run(a),
         Command::Compare(a) => commands::compare::run(a),
+        Command::Eval(a) => commands::eval::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,6 +12,21 @@ pub fn status(line: std::fmt::Arguments) {
     }
 }
 
+/// A progress bar of `len` steps on stderr when it is a terminal (hidden otherwise).
+pub fn progress(len: u64, what: &str) -> indicatif::ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{prefix} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix(what.to_string());
+    bar
+}
+
 /// A staging folder beside the output folder: files are written there, then moved into the
 /// output folder by [`Staged::commit`]. Dropped without a commit, it removes itself.
 pub struct Staged {

@@ -30,6 +30,7 @@ fn benches(c: &mut Criterion) {
         fingertips: vec![at(0.03), at(0.0)],
         links: vec![vec![Vec::new(); 3]; 2],
         palms: vec![nalgebra::Isometry3::identity(); 2],
+        closing_start: 0.0,
         fingertip_radius: 0.01,
     };
     let center = Vector3::new(0.0, 0.0, h);

@@ -19,6 +19,10 @@
 //! (a force loop left running has no stiffness left against a load that pushes the object
 //! between opposed fingers: the object walked out of the grasp in the shake).
 //!
+//! The object stays where it rests until the fingers have closed on it (then it is free): the
+//! corpus's meshes rest on z = 0 but not all in a stable pose (the built-in teddy stands on
+//! its two feet and falls over by itself), and the plan was made for the pose they rest in.
+//!
 //! The optional whole-hand mode adds the finger links as kinematic capsules following the
 //! planned joints (then M(t)), so that a link that hits the object counts.
 //!
@@ -33,6 +37,8 @@ use motion::{HandMotion, Shake};
 use nalgebra::Vector3;
 use path::HandPath;
 use path::Link;
+use pvgrasp::grasp::GraspPlan;
+use pvgrasp::hand::Hand;
 use pvgrasp::mesh::Mesh;
 use scene::{object_shape, Scene, SceneSpec};
 
@@ -203,9 +209,12 @@ pub fn simulate(
     };
     let initial = scene.object_pose();
     let center = scene.object_center();
-    // approach and closing along the plan, the motors holding the fingertips at their bases
+    // approach and closing along the plan, the motors holding the fingertips at their bases;
+    // from the closing on, a finger that meets the object before its contact (the true
+    // surface lies inside the reconstructed one there, or its normal differs) holds back so
+    // as to press no harder than its set-point (a guarded move)
     let t_close = path.duration();
-    let zero = vec![0.0; n];
+    let mut depth = vec![0.0; n];
     while (run.steps as f64) * opts.dt < t_close {
         let t = (run.steps + 1) as f64 * opts.dt;
         let links = opts.whole_hand.then(|| path.links_at(t));
@@ -213,20 +222,29 @@ pub fn simulate(
             &mut scene,
             &path.fingertips_at(t),
             &press,
-            &zero,
+            &depth,
             links.as_deref(),
         );
+        if t >= path.closing_start {
+            for (i, d) in depth.iter_mut().enumerate() {
+                track_force(d, scene.tip_force(i), closure.set_points[i], opts);
+                *d = d.min(0.0);
+            }
+        }
     }
-    // squeeze: the motors press past the contacts, the depth following the force set-points
+    // squeeze: the motors press past the contacts, the depth following the force set-points;
+    // the object is free from now on
+    scene.release_object();
     let closed_links = path.links_at(t_close);
     let bases: Vec<Vector3<f64>> = (0..n)
         .map(|i| closure.contacts[i] + closure.normals[i] * path.fingertip_radius)
         .collect();
-    let mut depth: Vec<f64> = closure
-        .set_points
-        .iter()
-        .map(|f| f / opts.stiffness)
-        .collect();
+    for (d, f) in depth.iter_mut().zip(&closure.set_points) {
+        // a finger not yet touching starts pressing as if its contact were where planned
+        if *d == 0.0 {
+            *d = f / opts.stiffness;
+        }
+    }
     let squeeze_steps = (opts.squeeze_time / opts.dt).round() as usize;
     let mut squeeze_forces = vec![0.0; n];
     let tail = (0.1 / opts.dt).round().max(1.0) as usize;
@@ -306,10 +324,10 @@ fn motion_between(
 }
 
 /// The force loop: `depth` (m) moves by (set-point − measured) / K over `force_time`, within
-/// [0, 3 cm].
+/// ±3 cm.
 fn track_force(depth: &mut f64, measured: f64, set_point: f64, opts: &SimOptions) {
     *depth += (set_point - measured) / opts.stiffness * (opts.dt / opts.force_time);
-    *depth = depth.clamp(0.0, 0.03);
+    *depth = depth.clamp(-0.03, 0.03);
 }
 
 /// The stepping state shared by the phases.
@@ -356,4 +374,27 @@ impl Run<'_> {
             time_s: self.steps as f64 * self.opts.dt,
         }
     }
+}
+
+/// Executes `plan` (planned with `hand`) on `object`, its true mesh: the fingertips follow the
+/// plan's trajectory and press at its final contacts with `set_points` (N, one per contact).
+pub fn simulate_plan(
+    object: &Mesh,
+    plan: &GraspPlan,
+    hand: &Hand,
+    set_points: &[f64],
+    opts: &SimOptions,
+) -> Result<SimOutcome, SimError> {
+    let path = HandPath::from_trajectory(
+        &plan.trajectory,
+        hand,
+        opts.approach_time,
+        opts.closing_time,
+    );
+    let closure = Closure {
+        contacts: plan.grasp.contacts.clone(),
+        normals: plan.grasp.normals.clone(),
+        set_points: set_points.to_vec(),
+    };
+    simulate(object, &path, &closure, opts)
 }

@@ -25,6 +25,8 @@ pub struct HandPath {
     pub links: Vec<Vec<Vec<Link>>>,
     /// Per sample, the palm pose (palm → world).
     pub palms: Vec<Isometry3<f64>>,
+    /// When the closing starts (s): before it nothing should touch the object.
+    pub closing_start: f64,
     /// The fingertip radius (m).
     pub fingertip_radius: f64,
 }
@@ -58,6 +60,7 @@ impl HandPath {
             fingertips: Vec::new(),
             links: Vec::new(),
             palms: Vec::new(),
+            closing_start: time(close),
             fingertip_radius: hand.fingertip_radius,
         };
         for s in &trajectory.samples {

@@ -2,10 +2,12 @@
 //! spheres and, for the whole-hand option, the finger links as capsules.
 //!
 //! Each fingertip hangs from a kinematic body that the hand carries (its finger, `base`) by a
-//! prismatic joint along the pressing direction whose motor is a spring-damper (rapier's
-//! force-based joint motor: stiffness in N/m, damping in N s/m): the impedance law along the
-//! normal, the finger rigid across it. The motor's target is how far past the base the
-//! fingertip should be (`depth`).
+//! prismatic joint along the pressing direction, and a spring-damper along that joint pushes
+//! it (`drive`: stiffness in N/m, damping in N s/m, an applied force): the impedance law along
+//! the normal, the finger rigid across it. The spring's rest point is how far past the base
+//! the fingertip should be (`depth`). (Rapier's joint motor in place of the applied force let
+//! the fingertips sink millimetre by millimetre into the object, the soft motor and contact
+//! constraints giving way to each other, and the grip fell to half its set-point.)
 //!
 //! The object: a multi-part mesh is the union of its parts (objects README), each taken as its
 //! convex hull; a single mesh is decomposed into convex parts by parry3d's VHACD. One
@@ -105,6 +107,9 @@ pub struct Scene {
     /// Per fingertip, the kinematic body it hangs from and the joint.
     pub bases: Vec<RigidBodyHandle>,
     pub joints: Vec<ImpulseJointHandle>,
+    /// Per fingertip, its pressing direction at the start (unit, world frame) and the base's
+    /// turn then (its x axis along it).
+    start_press: Vec<(Vector3<f64>, nalgebra::UnitQuaternion<f64>)>,
     /// Per finger, its links' kinematic bodies and their lengths (m).
     pub links: Vec<Vec<(RigidBodyHandle, f64)>>,
 }
@@ -135,6 +140,11 @@ impl Scene {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -pvgrasp::grip::GRAVITY);
         world.integration_parameters.dt = spec.dt;
+        // hand-sized objects: rapier's tolerances in centimetres, and one friction constraint
+        // per contact point (with the defaults, metres and one per manifold, a cylinder
+        // standing on the table walked 16 mm in 3 s by itself)
+        world.integration_parameters.length_unit = 0.01;
+        world.integration_parameters.friction_model = FrictionModel::Coulomb;
         let groups = |member: Group, filter: Group| {
             InteractionGroups::new(member, filter, InteractionTestMode::And)
         };
@@ -147,7 +157,8 @@ impl Scene {
             Some(ground),
         );
         let volume = spec.shape.mass_properties(1.0).mass().max(1e-12);
-        let object = world.insert_body(RigidBodyBuilder::dynamic().can_sleep(false));
+        // fixed until `release_object`
+        let object = world.insert_body(RigidBodyBuilder::fixed().can_sleep(false));
         let object_collider = world.insert_collider(
             ColliderBuilder::new(spec.shape.clone())
                 .density(spec.mass / volume)
@@ -160,8 +171,11 @@ impl Scene {
         let mut tip_colliders = Vec::new();
         let mut bases = Vec::new();
         let mut joints = Vec::new();
+        let mut start_press = Vec::new();
         for (c, d) in spec.tips.iter().zip(spec.press) {
-            let start = finger_pose(c, d);
+            let turn = x_to(d);
+            start_press.push((*d, turn));
+            let start = Isometry3::from_parts(nalgebra::Translation3::from(*c), turn);
             let base =
                 world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(pose(&start)));
             let body = world.insert_body(
@@ -177,10 +191,7 @@ impl Scene {
                     .collision_groups(groups(TIPS, OBJECT | TABLE)),
                 Some(body),
             );
-            let joint = PrismaticJointBuilder::new(Vector::X)
-                .limits([-0.02, 0.05])
-                .motor_model(MotorModel::ForceBased)
-                .motor_position(0.0, spec.stiffness, spec.damping);
+            let joint = PrismaticJointBuilder::new(Vector::X).limits([-0.03, 0.05]);
             joints.push(world.insert_impulse_joint(base, body, joint));
             tips.push(body);
             tip_colliders.push(collider);
@@ -213,8 +224,14 @@ impl Scene {
             tip_colliders,
             bases,
             joints,
+            start_press,
             links,
         }
+    }
+
+    /// Lets the object move (it stays where it rests until then).
+    pub fn release_object(&mut self) {
+        self.world.bodies[self.object].set_body_type(RigidBodyType::Dynamic, true);
     }
 
     /// Takes the table away (before the lift).
@@ -224,8 +241,9 @@ impl Scene {
         }
     }
 
-    /// Drives fingertip `i` at the next step: its base to `center` (m) with pressing direction
-    /// `press` (unit), both world frame, and the motor's target `depth` (m past the base).
+    /// Drives fingertip `i` over the next step: the spring's force from where it is now toward
+    /// `depth` (m past its base), and its base to `center` (m) with pressing direction `press`
+    /// (unit), both world frame.
     pub fn drive(
         &mut self,
         i: usize,
@@ -235,12 +253,24 @@ impl Scene {
         stiffness: f64,
         damping: f64,
     ) {
-        let p = finger_pose(center, press);
+        let base = &self.world.bodies[self.bases[i]];
+        let (xb, vb) = (from_vector(base.translation()), from_vector(base.linvel()));
+        let tip = &mut self.world.bodies[self.tips[i]];
+        let (x, v) = (from_vector(tip.translation()), from_vector(tip.linvel()));
+        let travel = (x - xb).dot(press);
+        let speed = (v - vb).dot(press);
+        let force = press * (stiffness * (depth - travel) - damping * speed);
+        tip.reset_forces(true);
+        tip.add_force(vector(&force), true);
+        // the base turns from where it started by the least turn that takes the pressing
+        // direction where it is now (the hand turns a few tens of degrees at most: a turn
+        // recomputed from the x axis would flip about a pressing direction near −x)
+        let (d0, turn0) = &self.start_press[i];
+        let turn = nalgebra::UnitQuaternion::rotation_between(d0, press)
+            .unwrap_or_else(nalgebra::UnitQuaternion::identity)
+            * turn0;
+        let p = Isometry3::from_parts(nalgebra::Translation3::from(*center), turn);
         self.world.bodies[self.bases[i]].set_next_kinematic_position(pose(&p));
-        if let Some(j) = self.world.impulse_joints.get_mut(self.joints[i], true) {
-            j.data
-                .set_motor_position(JointAxis::LinX, depth, stiffness, damping);
-        }
     }
 
     /// Where fingertip `i` is (m, world frame).
@@ -282,13 +312,11 @@ impl Scene {
     }
 }
 
-/// A finger's base pose: at `center`, its x axis along the unit pressing direction `press`.
-fn finger_pose(center: &Vector3<f64>, press: &Vector3<f64>) -> Isometry3<f64> {
-    let turn =
-        nalgebra::UnitQuaternion::rotation_between(&Vector3::x(), press).unwrap_or_else(|| {
-            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
-        });
-    Isometry3::from_parts(nalgebra::Translation3::from(*center), turn)
+/// A turn that takes the x axis to the unit pressing direction `press`.
+fn x_to(press: &Vector3<f64>) -> nalgebra::UnitQuaternion<f64> {
+    nalgebra::UnitQuaternion::rotation_between(&Vector3::x(), press).unwrap_or_else(|| {
+        nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+    })
 }
 
 /// The pose of a link's capsule body: at the segment's middle, its z axis along the segment.

@@ -25,6 +25,7 @@ fn straight_in(contacts: &[Vector3<f64>], normals: &[Vector3<f64>]) -> HandPath 
         fingertips: vec![at(0.03), at(0.0)],
         links: vec![vec![Vec::new(); contacts.len()]; 2],
         palms: vec![nalgebra::Isometry3::identity(); 2],
+        closing_start: 0.0,
         fingertip_radius: RADIUS,
     }
 }
@@ -112,4 +113,38 @@ fn the_outcome_is_the_same_on_every_run() {
     let a = simulate(&cube, &path, &closure, &opts).unwrap();
     let b = simulate(&cube, &path, &closure, &opts).unwrap();
     assert_eq!(a, b);
+}
+
+/// With the whole hand simulated, a finger link that sweeps through the object's place pushes
+/// it away; with fingertips alone the same grasp holds.
+#[test]
+fn a_link_through_the_object_counts_only_with_the_whole_hand() {
+    let cube = cuboid(Vector3::new(SIDE, SIDE, SIDE));
+    let (contacts, normals): (Vec<_>, Vec<_>) = (0..3)
+        .map(|k| on_cube(std::f64::consts::TAU * k as f64 / 3.0))
+        .unzip();
+    let mut path = straight_in(&contacts, &normals);
+    // finger 0's link: a capsule that ends 1 cm inside the cube's top face
+    let link = |z: f64| pvgrasp_sim::path::Link {
+        a: Vector3::new(0.0, 0.0, z + 0.04),
+        b: Vector3::new(0.0, 0.0, z),
+        radius: 0.009,
+    };
+    path.links = vec![
+        vec![vec![link(0.09)], Vec::new(), Vec::new()],
+        vec![vec![link(SIDE - 0.01)], Vec::new(), Vec::new()],
+    ];
+    let closure = Closure {
+        contacts: contacts.clone(),
+        normals: normals.clone(),
+        set_points: vec![2.0; 3],
+    };
+    let tips = simulate(&cube, &path, &closure, &SimOptions::default()).unwrap();
+    assert!(tips.success, "{tips:?}");
+    let whole = SimOptions {
+        whole_hand: true,
+        ..SimOptions::default()
+    };
+    let hand = simulate(&cube, &path, &closure, &whole).unwrap();
+    assert!(!hand.success, "{hand:?}");
 }

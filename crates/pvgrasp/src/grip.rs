@@ -4,7 +4,7 @@
 //!
 //! Contact i at p_i with outward unit normal n_i pushes with f_i = c_i (−n_i) + a_i t1_i +
 //! b_i t2_i (N; t1, t2 the tangents of `quality::tangents`), inside its friction cone
-//! ‖(a_i, b_i)‖ ≤ μ c_i (exact, not linearised). The forces must balance the external wrench
+//! ‖(a_i, b_i)‖ ≤ (μ / s) c_i (exact, not linearised; s = `friction_safety`). The forces must balance the external wrench
 //! of each load case k: Σ_i [f_i ; (p_i − c_m) × f_i] = −w_k. The fingers hold their normal
 //! forces c_i (the force control's set-points) while the load changes, so the c_i are shared
 //! by all cases and only the tangential forces, which friction supplies, differ from case to
@@ -21,8 +21,8 @@
 //! of the object's size ρ). The defaults are the peak loads of the simulation's shake (±3 cm
 //! along x, y, z at once, a third of a period apart, and ±15° about them, at 2 Hz: a =
 //! √(3/2) (2π·2)² 0.03 m/s², α = (2π·2)² 15° rad/s², tilt 15°). When the margin cannot be
-//! held the weight alone is tried (`GripForces::margin` false); when that cannot either,
-//! [`GripError::CannotHold`].
+//! held the weight alone is tried (`GripForces::margin` false), then both again with all of μ
+//! (`GripForces::friction_safety` 1); when nothing holds, [`GripError::CannotHold`].
 
 use crate::quality::tangents;
 use crate::Vec3;
@@ -33,7 +33,8 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, S
 pub const GRAVITY: f64 = 9.81;
 
 /// The margin's disturbances (see the module documentation).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct Disturbance {
     /// a (m/s²): the acceleration whose inertial force m a is added along each direction.
     pub acceleration: f64,
@@ -54,16 +55,26 @@ impl Default for Disturbance {
     }
 }
 
-/// What the grip-force program needs besides the contacts.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// What the grip-force program needs besides the contacts (as a configuration table: `[grip]`,
+/// with `[grip.disturbance]`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct GripOptions {
     /// m (kg), the object's mass.
     pub mass: f64,
     /// μ, the Coulomb friction coefficient at every contact.
     pub mu: f64,
+    /// s ≥ 1: the forces keep inside cones of coefficient μ / s, a margin for what the model
+    /// leaves out (the fingers' compliance, loads that come together, a contact's normal a
+    /// little off): in simulation, set-points at s = 1 let objects slip in the shake.
+    pub friction_safety: f64,
     /// The smallest normal force of any contact (N): every finger keeps touching.
     pub min_normal: f64,
-    /// The margin's disturbances; `None`: the weight alone.
+    /// The largest normal force a finger can press with (N): a grasp that needs more does not
+    /// hold.
+    pub max_normal: f64,
+    /// The margin's disturbances; `None` (left out of the table): the weight alone.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub disturbance: Option<Disturbance>,
 }
 
@@ -72,7 +83,9 @@ impl Default for GripOptions {
         Self {
             mass: 0.1,
             mu: 0.5,
+            friction_safety: 2.0,
             min_normal: 0.1,
+            max_normal: 20.0,
             disturbance: Some(Disturbance::default()),
         }
     }
@@ -90,13 +103,16 @@ pub struct GripForces {
     pub max_normal: f64,
     /// Whether the margin's disturbances are held as well as the weight.
     pub margin: bool,
+    /// The safety factor on μ the forces keep to: `GripOptions::friction_safety`, or 1 when
+    /// the grasp needs all of μ.
+    pub friction_safety: f64,
 }
 
 /// Why no grip forces could be found.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum GripError {
-    #[error("the grasp cannot hold the object's weight: no contact forces inside the friction cones (μ = {mu}) balance it")]
-    CannotHold { mu: f64 },
+    #[error("the grasp cannot hold the object's weight: no contact forces inside the friction cones (μ = {mu}) and below {max} N balance it")]
+    CannotHold { mu: f64, max: f64 },
     #[error("grip forces: {0}")]
     Invalid(String),
     #[error("grip forces: the cone solver stopped without a solution ({0})")]
@@ -121,7 +137,11 @@ pub fn grip_forces(
         )));
     }
     let finite = |v: &Vec3| v.iter().all(|x| x.is_finite());
-    let valid = opts.mass > 0.0 && opts.mu >= 0.0 && opts.min_normal >= 0.0 && radius >= 0.0;
+    let valid = opts.mass > 0.0
+        && opts.mu >= 0.0
+        && opts.friction_safety >= 1.0
+        && opts.min_normal >= 0.0
+        && radius >= 0.0;
     if !valid || !positions.iter().chain(normals).chain([center]).all(finite) {
         return Err(GripError::Invalid(
             "non-finite or negative input".to_string(),
@@ -135,19 +155,29 @@ pub fn grip_forces(
         })
         .collect::<Result<_, _>>()?;
     let weight = [0.0, 0.0, -opts.mass * GRAVITY, 0.0, 0.0, 0.0];
-    if let Some(d) = opts.disturbance {
-        let cases = load_cases(weight, opts.mass, radius, &d);
-        if let Some(g) = solve(positions, &normals, center, &cases, opts)? {
+    let cases = match opts.disturbance {
+        Some(d) => load_cases(weight, opts.mass, radius, &d),
+        None => vec![weight],
+    };
+    // the margin and the safety factor first, then each given up in turn
+    let attempts = [
+        (&cases[..], opts.friction_safety),
+        (&cases[..1], opts.friction_safety),
+        (&cases[..], 1.0),
+        (&cases[..1], 1.0),
+    ];
+    for (cases, safety) in attempts {
+        let found = solve(positions, &normals, center, cases, opts.mu / safety, opts)?;
+        if let Some(mut g) = found.filter(|g| g.max_normal <= opts.max_normal) {
+            g.margin = cases.len() > 1 || opts.disturbance.is_none();
+            g.friction_safety = safety;
             return Ok(g);
         }
     }
-    match solve(positions, &normals, center, &[weight], opts)? {
-        Some(mut g) => {
-            g.margin = opts.disturbance.is_none();
-            Ok(g)
-        }
-        None => Err(GripError::CannotHold { mu: opts.mu }),
-    }
+    Err(GripError::CannotHold {
+        mu: opts.mu,
+        max: opts.max_normal,
+    })
 }
 
 /// The weight, then the weight plus each disturbance (external wrenches [force; torque about
@@ -199,6 +229,7 @@ fn solve(
     normals: &[Vec3],
     center: &Vec3,
     cases: &[[f64; 6]],
+    mu: f64,
     opts: &GripOptions,
 ) -> Result<Option<GripForces>, GripError> {
     let n = positions.len();
@@ -250,7 +281,7 @@ fn solve(
     for k in 0..cases.len() {
         for i in 0..n {
             for (j, (col, scale)) in [
-                (i, opts.mu),
+                (i, mu),
                 (tangential(k, i), 1.0),
                 (tangential(k, i) + 1, 1.0),
             ]
@@ -298,6 +329,7 @@ fn solve(
         set_points: x[..n].iter().map(|c| c.max(opts.min_normal)).collect(),
         max_normal: x[tau],
         margin: true,
+        friction_safety: 1.0,
     }))
 }
 

@@ -5,12 +5,14 @@
 //! meridians, n_p = parallels, ...), `[reconstruction]`, `[preshape]` (the hand preshape),
 //! `[planner]` (δ_f = safety_distance, ...), `[gains]` (k_Π = k_plane, k_e = k_equilateral,
 //! k_a = k_area, k_cm, k_orientation, ε_f = epsilon_f), `[barrier]`, `[trajectory]`,
-//! `[quality]` (μ = mu and m = cone_edges of Q3); top-level
+//! `[quality]` (μ = mu and m = cone_edges of Q3), `[grip]` (the object's mass, μ, the
+//! smallest normal force and `[grip.disturbance]`, the margin of the grip forces); top-level
 //! `mode`, `fingers` and `stations` (the n_img layout of `run`). An unknown key or a value out
 //! of its range is an error that names it.
 
 use anyhow::{anyhow, bail, Context, Result};
 use pvgrasp::grasp::Mode;
+use pvgrasp::grip::GripOptions;
 use pvgrasp::hand::{BarrierGains, PreshapeOptions};
 use pvgrasp::membrane::MembraneParams;
 use pvgrasp::planner::{Gains, PlannerParams};
@@ -38,6 +40,7 @@ pub struct Config {
     pub barrier: BarrierGains,
     pub trajectory: TrajectoryParams,
     pub quality: QualityOptions,
+    pub grip: GripOptions,
 }
 
 impl Default for Config {
@@ -54,6 +57,7 @@ impl Default for Config {
             barrier: BarrierGains::default(),
             trajectory: TrajectoryParams::default(),
             quality: QualityOptions::default(),
+            grip: GripOptions::default(),
         }
     }
 }
@@ -100,6 +104,8 @@ const RANGES: &[(&str, Range)] = &[
     ("trajectory.closing_samples", Range::AtLeast(1.0)),
     ("trajectory.max_fingertip_speed", Range::Positive),
     ("quality.cone_edges", Range::AtLeast(3.0)),
+    ("grip.mass", Range::Positive),
+    ("grip.friction_safety", Range::AtLeast(1.0)),
 ];
 
 impl Config {

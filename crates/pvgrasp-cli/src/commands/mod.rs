@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod config;
 pub mod demo;
+pub mod eval;
 pub mod hand;
 pub mod options;
 pub mod plan;

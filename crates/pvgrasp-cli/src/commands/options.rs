@@ -38,6 +38,13 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     }
 }
 
+pub fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a finite number > 0")),
+    }
+}
+
 impl ReconstructionArgs {
     /// The flags over `config`.
     pub fn apply(&self, config: &mut Config) {
@@ -134,6 +141,7 @@ impl PlanningArgs {
         };
         opts.trajectory = config.trajectory.clone();
         opts.quality = config.quality;
+        opts.grip = config.grip;
         if let Some(names) = &config.fingers {
             opts.fingers = names
                 .iter()

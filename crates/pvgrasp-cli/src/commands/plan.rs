@@ -14,6 +14,7 @@ use super::write_json;
 use crate::output::{NoResult, Staged};
 use anyhow::{Context, Result};
 use pvgrasp::grasp::{plan_grasp, GraspError, GraspOptions, GraspPlan, Mode};
+use pvgrasp::grip::{GripError, GripForces, GripOptions};
 use pvgrasp::hand::Hand;
 use pvgrasp::membrane::Integrator;
 use pvgrasp::mesh::write_ply;
@@ -115,9 +116,25 @@ fn quality_block(plan: &GraspPlan, opts: &QualityOptions) -> Value {
     })
 }
 
-/// grasp.json's `version`, `mode`, `object`, `contacts`, `quality`, `hand`, `reconstruction`,
+/// grasp.json's `grip` block: the normal-force set-points, the largest normal force (N) and
+/// whether the margin holds, with the mass and μ used; or, when the grasp cannot hold the
+/// object's weight, `holds: false` and why (`forces` is then null).
+fn grip_block(grip: &Result<GripForces, GripError>, opts: &GripOptions) -> Value {
+    match grip {
+        Ok(g) => json!({
+            "holds": true, "set_points_n": g.set_points, "max_normal_n": g.max_normal,
+            "margin": g.margin, "friction_safety": g.friction_safety, "mass_kg": opts.mass, "mu": opts.mu,
+        }),
+        Err(e) => {
+            json!({"holds": false, "error": e.to_string(), "mass_kg": opts.mass, "mu": opts.mu})
+        }
+    }
+}
+
+/// grasp.json's `version`, `mode`, `object`, `contacts`, `quality`, `forces`, `grip`, `hand`, `reconstruction`,
 /// `planner`, `trajectory` and `motion` entries.
 pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value {
+    let grip = plan.grip_forces(&opts.grip);
     let rec = &plan.reconstruction;
     let g = &plan.grasp;
     let v = |p: &pvgrasp::Vec3| json!([p.x, p.y, p.z]);
@@ -152,6 +169,8 @@ pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value
         "object": {"center_of_mass": v(&rec.center_of_mass), "max_radius": rec.max_radius, "volume": rec.volume},
         "contacts": contacts,
         "quality": quality_block(plan, &opts.quality),
+        "forces": grip.as_ref().ok().map(|f| f.forces.iter().map(v).collect::<Vec<_>>()),
+        "grip": grip_block(&grip, &opts.grip),
         "hand": {
             "name": hand.name,
             "palm_pose": {"position": v(&palm.translation.vector), "rotation_xyzw": [r.i, r.j, r.k, r.w]},
@@ -218,7 +237,8 @@ pub fn run(args: Args) -> Result<()> {
         config: &config,
         outputs: &p.outputs,
     };
-    let summary = planned.write(&views, staged.path(), load_ms, t0)?;
+    let (summary, _) =
+        planned.write(&views, staged.path(), (load_ms, t0), &mut |_, _, _| Ok(()))?;
     staged.commit()?;
     crate::output::status(format_args!("{summary} into {}", out.display()));
     Ok(())
@@ -234,8 +254,15 @@ pub struct Planned<'a> {
 
 impl Planned<'_> {
     /// Plans on `views` (loaded in `load_ms`, from `t0`) and writes every output into `dir`
-    /// (see the module documentation); returns a one-line summary.
-    pub fn write(&self, views: &Views, dir: &Path, load_ms: f64, t0: Instant) -> Result<String> {
+    /// (see the module documentation), `more` adding its entries to grasp.json first; returns
+    /// a one-line summary and grasp.json.
+    pub fn write(
+        &self,
+        views: &Views,
+        dir: &Path,
+        (load_ms, t0): (f64, Instant),
+        more: &mut dyn FnMut(&GraspPlan, &GraspOptions, &mut Value) -> Result<()>,
+    ) -> Result<(String, Value)> {
         let (hand, outputs) = (self.hand, self.outputs);
         let mut opts = self.planning.options(hand, self.config)?;
         if outputs.dump_stages {
@@ -262,6 +289,15 @@ impl Planned<'_> {
             dump_stages(&plan, dir)?;
         }
         let mut grasp = grasp_blocks(&plan, hand, &opts);
+        let mut warnings = warnings;
+        if grasp["grip"]["holds"] == json!(false) {
+            let w = format!(
+                "grip forces: {}",
+                grasp["grip"]["error"].as_str().unwrap_or("")
+            );
+            eprintln!("warning: {w}");
+            warnings.push(w);
+        }
         let t = &plan.times;
         grasp["timing_ms"] = json!({
             "load": load_ms,
@@ -286,8 +322,9 @@ impl Planned<'_> {
             });
         }
         grasp["warnings"] = json!(warnings);
+        more(&plan, &opts, &mut grasp)?;
         write_json(&dir.join("grasp.json"), &grasp)?;
-        Ok(format!(
+        let summary = format!(
         "reconstructed {} points in {} steps; {} fingers planned in {} steps ({}), {:.1} s of motion,",
         rec.membrane.len(),
         rec.outcome.steps,
@@ -295,7 +332,8 @@ impl Planned<'_> {
         plan.iterations,
         plan.termination.name(),
         plan.trajectory.samples.last().map_or(0.0, |s| s.t),
-    ))
+    );
+        Ok((summary, grasp))
     }
 }
 

@@ -1,14 +1,22 @@
 //! `pvgrasp run MESH --out DIR`: render the mesh's views with the acquisition procedure (§III)
 //! into DIR/views, then plan on them as `plan` does (DIR/grasp.json, surface.ply,
-//! trajectory.csv). Everything appears at once or not at all.
+//! trajectory.csv); with `--simulate`, execute the grasp on the mesh in rapier3d
+//! (pvgrasp-sim) and add grasp.json's `simulation` block. Everything appears at once or not at
+//! all.
 
 use super::mesh_argument;
 use super::plan::{PipelineArgs, Planned};
 use super::render::CaptureArgs;
 use crate::output::Staged;
 use anyhow::{Context, Result};
-use pvgrasp::capture::capture;
+use pvgrasp::capture::{capture, CaptureOptions};
+use pvgrasp::grasp::{GraspOptions, GraspPlan};
+use pvgrasp::hand::Hand;
+use pvgrasp::mesh::Mesh;
 use pvgrasp::views::{self, LoadOptions};
+use pvgrasp_sim::{simulate_plan, SimOptions};
+use serde_json::{json, Value};
+use std::path::Path;
 use std::time::Instant;
 
 #[derive(clap::Args)]
@@ -20,9 +28,104 @@ pub struct Args {
     #[arg(long)]
     pub use_masks: bool,
     #[command(flatten)]
+    pub simulation: SimArgs,
+    #[command(flatten)]
     pub capture: CaptureArgs,
     #[command(flatten)]
     pub pipeline: PipelineArgs,
+}
+
+/// The simulation's options (the object's mass and μ are `[grip]`'s).
+#[derive(clap::Args, Clone, Debug)]
+pub struct SimArgs {
+    /// Execute the grasp on the mesh in rapier3d: close, lift 10 cm, shake (grasp.json
+    /// `simulation`).
+    #[arg(long)]
+    pub simulate: bool,
+    /// Simulate the finger links as well as the fingertips (kinematic capsules).
+    #[arg(long)]
+    pub whole_hand: bool,
+    /// Press every finger with this normal force (N) instead of the grip-force optimisation's
+    /// set-points.
+    #[arg(long, value_parser = super::options::positive)]
+    pub grip_force: Option<f64>,
+}
+
+/// A grasp that cannot hold the weight is still executed, every finger pressing with this (N).
+const FALLBACK_GRIP_FORCE: f64 = 1.0;
+
+impl SimArgs {
+    /// Simulates `plan` on `mesh` and returns grasp.json's `simulation` block.
+    pub fn simulate(
+        &self,
+        mesh: &Mesh,
+        plan: &GraspPlan,
+        hand: &Hand,
+        opts: &GraspOptions,
+    ) -> Result<Value> {
+        let n = plan.grasp.contacts.len();
+        let (set_points, source) = match (self.grip_force, plan.grip_forces(&opts.grip)) {
+            (Some(f), _) => (vec![f; n], "fixed"),
+            (None, Ok(g)) => (g.set_points, "grip"),
+            (None, Err(_)) => (vec![FALLBACK_GRIP_FORCE; n], "fallback"),
+        };
+        let sim = SimOptions {
+            mass: opts.grip.mass,
+            mu: opts.grip.mu,
+            whole_hand: self.whole_hand,
+            ..SimOptions::default()
+        };
+        let o = simulate_plan(mesh, plan, hand, &set_points, &sim)?;
+        Ok(json!({
+            "success": o.success, "phase": o.phase.name(), "drift_m": o.drift_m,
+            "rotation_deg": o.rotation_deg, "peak_force_n": o.peak_force_n, "engine": "rapier3d",
+            "set_points_n": set_points, "set_points_from": source,
+            "squeeze_forces_n": o.squeeze_forces, "whole_hand": self.whole_hand,
+            "steps": o.steps, "simulated_s": o.time_s, "mass_kg": sim.mass, "mu": sim.mu,
+        }))
+    }
+}
+
+/// One mesh rendered, planned (and simulated) into `dir`.
+pub struct ObjectRun<'a> {
+    pub mesh: &'a Mesh,
+    pub capture: &'a CaptureOptions,
+    pub use_masks: bool,
+    pub planned: Planned<'a>,
+    pub simulation: Option<&'a SimArgs>,
+}
+
+impl ObjectRun<'_> {
+    /// Renders the views into `dir`/views, plans into `dir` and, if asked, simulates; `also`
+    /// adds more to grasp.json. Returns the summary line and grasp.json.
+    pub fn run(
+        &self,
+        dir: &Path,
+        also: &mut dyn FnMut(&GraspPlan, &mut Value),
+    ) -> Result<(String, Value)> {
+        let cap = capture(self.mesh, self.capture).context("acquisition failed")?;
+        let views_dir = dir.join("views");
+        cap.write(&views_dir)
+            .with_context(|| format!("{}: cannot write the views", views_dir.display()))?;
+        let t0 = Instant::now();
+        let views = views::load(
+            &views_dir.join("transforms.json"),
+            LoadOptions {
+                masks: self.use_masks,
+                masks_only: self.use_masks,
+            },
+        )?;
+        let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let hand = self.planned.hand;
+        self.planned
+            .write(&views, dir, (load_ms, t0), &mut |plan, opts, grasp| {
+                if let Some(sim) = self.simulation.filter(|s| s.simulate) {
+                    grasp["simulation"] = sim.simulate(self.mesh, plan, hand, opts)?;
+                }
+                also(plan, grasp);
+                Ok(())
+            })
+    }
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -38,29 +141,29 @@ pub fn run(args: Args) -> Result<()> {
     let hand = p.hand.load()?;
     let out = p.outputs.out.as_ref().expect("clap requires --out");
     let staged = Staged::new(out)?;
-    let cap = capture(&mesh, &opts).with_context(|| format!("{mesh_arg}: acquisition failed"))?;
-    let views_dir = staged.path().join("views");
-    cap.write(&views_dir)
-        .with_context(|| format!("{}: cannot write the views", views_dir.display()))?;
-    let t0 = Instant::now();
-    let views = views::load(
-        &views_dir.join("transforms.json"),
-        LoadOptions {
-            masks: args.use_masks,
-            masks_only: args.use_masks,
+    let object = ObjectRun {
+        mesh: &mesh,
+        capture: &opts,
+        use_masks: args.use_masks,
+        planned: Planned {
+            hand: &hand,
+            planning: &p.planning,
+            config: &config,
+            outputs: &p.outputs,
         },
-    )?;
-    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let planned = Planned {
-        hand: &hand,
-        planning: &p.planning,
-        config: &config,
-        outputs: &p.outputs,
+        simulation: Some(&args.simulation),
     };
-    let summary = planned
-        .write(&views, staged.path(), load_ms, t0)
-        .with_context(|| name.clone())?;
+    let (summary, grasp) = object
+        .run(staged.path(), &mut |_, _| {})
+        .with_context(|| mesh_arg.to_string())?;
     staged.commit()?;
-    crate::output::status(format_args!("{name}: {summary} into {}", out.display()));
+    let simulated = match grasp.get("simulation") {
+        Some(s) => format!(" simulated: {}", s["phase"].as_str().unwrap_or("?")),
+        None => String::new(),
+    };
+    crate::output::status(format_args!(
+        "{name}: {summary}{simulated} into {}",
+        out.display()
+    ));
     Ok(())
 }

@@ -17,6 +17,7 @@
 mod parallel;
 
 use crate::camera::Camera;
+use crate::grip::{grip_forces, GripError, GripForces, GripOptions};
 use crate::hand::{preshape_hand, Hand, HandPreshape, HandPreshapeError, PreshapeOptions};
 use crate::membrane::{Membrane, Snapshot};
 use crate::planner::{Grasp, Pin, Planner, PlannerParams, Termination};
@@ -59,6 +60,8 @@ pub struct GraspOptions {
     pub trajectory: TrajectoryParams,
     /// The friction model of the grasp's quality measures (Q3).
     pub quality: QualityOptions,
+    /// The object's mass, friction and margin for the grip forces (`GraspPlan::grip_forces`).
+    pub grip: GripOptions,
     /// The hand's fingers that take part, counter-clockwise about the approach.
     pub fingers: Vec<usize>,
     /// Snapshots the parallel mode's buffer holds (at least 1).
@@ -81,6 +84,7 @@ impl GraspOptions {
             preshape: PreshapeOptions::default(),
             trajectory: TrajectoryParams::default(),
             quality: QualityOptions::default(),
+            grip: GripOptions::default(),
             fingers: (0..n).collect(),
             buffer: 4,
             keep_snapshots: 0,
@@ -162,6 +166,20 @@ impl GraspPlan {
     /// the final surface with its largest radius as the torque scale.
     pub fn quality(&self, opts: &QualityOptions) -> Result<Quality, QualityError> {
         grasp_quality(
+            &self.grasp.contacts,
+            &self.grasp.normals,
+            &self.reconstruction.center_of_mass,
+            self.reconstruction.max_radius,
+            opts,
+        )
+    }
+}
+
+impl GraspPlan {
+    /// The grip forces of the final grasp (§VI; `grip` module): about the centre of mass of the
+    /// final surface, with its largest radius as the object's size.
+    pub fn grip_forces(&self, opts: &GripOptions) -> Result<GripForces, GripError> {
+        grip_forces(
             &self.grasp.contacts,
             &self.grasp.normals,
             &self.reconstruction.center_of_mass,

@@ -15,6 +15,7 @@ fn equator(n: usize, r: f64) -> (Vec<Vec3>, Vec<Vec3>) {
 fn weight_only() -> GripOptions {
     GripOptions {
         min_normal: 0.0,
+        friction_safety: 1.0,
         disturbance: None,
         ..GripOptions::default()
     }
@@ -42,13 +43,14 @@ fn three_fingers_round_a_ball_share_the_weight_through_friction() {
 fn every_force_lies_in_its_friction_cone_and_the_margin_holds() {
     let (p, v) = equator(4, 0.03);
     let opts = GripOptions::default();
+    let mu = opts.mu / opts.friction_safety;
     let g = grip_forces(&p, &v, &Vec3::new(0.0, 0.0, 0.01), 0.05, &opts).unwrap();
     assert!(g.margin, "{g:?}");
     for ((f, n), s) in g.forces.iter().zip(&v).zip(&g.set_points) {
         let c = -f.dot(n);
         let tangential = (f + n * c).norm();
         assert!(c >= opts.min_normal - 1e-7, "{c}");
-        assert!(tangential <= opts.mu * c + 1e-7, "{tangential} > μ {c}");
+        assert!(tangential <= mu * c + 1e-7, "{tangential} > μ/s {c}");
         assert!(*s >= c - 1e-7 && *s <= g.max_normal + 1e-7);
     }
     // the margin asks more than the weight alone
@@ -66,16 +68,17 @@ fn fingers_on_one_side_cannot_hold() {
     let p = vec![Vec3::new(0.03, 0.01, 0.0), Vec3::new(0.03, -0.01, 0.0)];
     let v = vec![Vec3::x(), Vec3::x()];
     let e = grip_forces(&p, &v, &Vec3::zeros(), 0.03, &GripOptions::default()).unwrap_err();
-    assert_eq!(e, GripError::CannotHold { mu: 0.5 });
+    assert_eq!(e, GripError::CannotHold { mu: 0.5, max: 20.0 });
 }
 
 #[test]
 fn a_pinch_holds_the_weight_but_not_a_twist_about_its_axis() {
     // two point contacts cannot resist a torque about the line through them
     let (p, v) = equator(2, 0.03);
-    let g = grip_forces(&p, &v, &Vec3::zeros(), 0.03, &GripOptions::default()).unwrap();
+    let opts = GripOptions::default();
+    let g = grip_forces(&p, &v, &Vec3::zeros(), 0.03, &opts).unwrap();
     assert!(!g.margin);
-    let expected = 0.1 * GRAVITY / (2.0 * 0.5);
+    let expected = 0.1 * GRAVITY / (2.0 * 0.5 / opts.friction_safety);
     assert!((g.max_normal - expected).abs() < 1e-5, "{g:?}");
 }
 

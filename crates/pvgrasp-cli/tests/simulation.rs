@@ -1,0 +1,200 @@
+//! `run --simulate` and `eval`: grasp.json's `forces`, `grip` and `simulation` blocks, eval's
+//! rows and totals, and shards merged into what one run writes.
+
+mod common;
+use common::{fails, pvgrasp, s, temp};
+use serde_json::Value;
+use std::path::Path;
+
+fn read(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The forces of grasp.json hold the object's weight: they sum to m g upward and have no
+/// torque about c_m; each lies inside its friction cone; the simulation block names a phase.
+#[test]
+fn run_simulate_writes_balanced_grip_forces_and_the_outcome() {
+    let dir = temp("simulate");
+    let out = dir.join("out");
+    let (code, _, err) = pvgrasp(&[
+        "run",
+        "builtin:bottle",
+        "--out",
+        s(&out),
+        "--size",
+        "400x300",
+        "--fingers",
+        "4",
+        "--simulate",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let g = read(&out.join("grasp.json"));
+    assert_eq!(g["grip"]["holds"], Value::Bool(true), "{}", g["grip"]);
+    let mass = g["grip"]["mass_kg"].as_f64().unwrap();
+    let mu = g["grip"]["mu"].as_f64().unwrap();
+    let c: Vec<f64> = serde_json::from_value(g["object"]["center_of_mass"].clone()).unwrap();
+    let (mut force, mut torque) = ([0.0f64; 3], [0.0f64; 3]);
+    for (f, contact) in g["forces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(g["contacts"].as_array().unwrap())
+    {
+        let f: Vec<f64> = serde_json::from_value(f.clone()).unwrap();
+        let p: Vec<f64> = serde_json::from_value(contact["position"].clone()).unwrap();
+        let n: Vec<f64> = serde_json::from_value(contact["normal"].clone()).unwrap();
+        let r: Vec<f64> = (0..3).map(|k| p[k] - c[k]).collect();
+        for k in 0..3 {
+            force[k] += f[k];
+        }
+        torque[0] += r[1] * f[2] - r[2] * f[1];
+        torque[1] += r[2] * f[0] - r[0] * f[2];
+        torque[2] += r[0] * f[1] - r[1] * f[0];
+        let normal = -(f[0] * n[0] + f[1] * n[1] + f[2] * n[2]);
+        let t: f64 = (0..3)
+            .map(|k| (f[k] + n[k] * normal).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            normal > 0.0 && t <= mu * normal + 1e-6,
+            "{f:?} outside its cone"
+        );
+    }
+    assert!(
+        (force[2] - mass * 9.81).abs() < 1e-5 && force[0].abs() < 1e-5 && force[1].abs() < 1e-5,
+        "{force:?}"
+    );
+    assert!(torque.iter().all(|t| t.abs() < 1e-6), "{torque:?}");
+    let sim = &g["simulation"];
+    assert_eq!(sim["engine"], "rapier3d");
+    let phase = sim["phase"].as_str().unwrap();
+    assert!(
+        ["held", "closing", "lift", "shake"].contains(&phase),
+        "{phase}"
+    );
+    assert_eq!(sim["success"], Value::Bool(phase == "held"));
+    assert!(sim["drift_m"].as_f64().unwrap().is_finite());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// eval.json without the measured times (which differ from run to run).
+fn untimed(mut v: Value) -> Value {
+    for r in v["objects"].as_array_mut().unwrap() {
+        r.as_object_mut().unwrap().remove("timing_ms");
+    }
+    v["summary"]
+        .as_object_mut()
+        .unwrap()
+        .remove("median_total_ms");
+    for s in v["summary"]["by_fingers"]
+        .as_object_mut()
+        .unwrap()
+        .values_mut()
+    {
+        s.as_object_mut().unwrap().remove("median_total_ms");
+    }
+    v["summary"]["genus0"]
+        .as_object_mut()
+        .unwrap()
+        .remove("median_total_ms");
+    v
+}
+
+/// Two meshes in a folder, three and four fingers: four rows in corpus order, each with its
+/// folder and measures; two shards merged give the same eval.json (times aside) and the same
+/// rows of eval.md; a bad corpus is one error line.
+#[test]
+fn eval_runs_a_folder_and_its_shards_merge_into_the_same_result() {
+    let dir = temp("eval");
+    let corpus = dir.join("corpus");
+    std::fs::create_dir_all(&corpus).unwrap();
+    for name in ["box", "cylinder"] {
+        let mesh = pvgrasp::mesh::builtin::by_name(name).unwrap();
+        pvgrasp::mesh::write_ply(&mesh, &corpus.join(format!("{name}.ply"))).unwrap();
+    }
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["eval", s(&corpus), "--out", s(out), "--size", "320x240"];
+        args.extend_from_slice(extra);
+        let (code, _, err) = pvgrasp(&args);
+        assert_eq!(code, 0, "{err}");
+        read(&out.join("eval.json"))
+    };
+    let whole = run(&dir.join("whole"), &[]);
+    let rows = whole["objects"].as_array().unwrap();
+    let order: Vec<(String, u64)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r["name"].as_str().unwrap().to_string(),
+                r["fingers"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        order,
+        [("box", 3), ("box", 4), ("cylinder", 3), ("cylinder", 4)].map(|(n, f)| (n.to_string(), f))
+    );
+    for r in rows {
+        assert_eq!(r["status"], "ok", "{r}");
+        let grasp = dir.join("whole").join(r["grasp"].as_str().unwrap());
+        assert!(grasp.exists(), "{}", grasp.display());
+        assert!(!grasp.parent().unwrap().join("views").exists());
+        let mean = r["reconstruction"]["mean_mm"].as_f64().unwrap();
+        assert!(mean > 0.0 && mean < 10.0, "{mean}");
+        assert!(r["simulation"]["phase"].is_string());
+    }
+    let held = rows
+        .iter()
+        .filter(|r| r["simulation"]["success"] == Value::Bool(true))
+        .count();
+    assert_eq!(whole["summary"]["held"].as_u64().unwrap() as usize, held);
+    assert_eq!(whole["summary"]["by_fingers"]["3"]["objects"], 2);
+    let md = std::fs::read_to_string(dir.join("whole/eval.md")).unwrap();
+    assert_eq!(
+        md.lines()
+            .filter(|l| l.starts_with("| box") || l.starts_with("| cylinder"))
+            .count(),
+        4
+    );
+
+    let a = run(&dir.join("a"), &["--shard", "1/2"]);
+    let b = run(&dir.join("b"), &["--shard", "2/2"]);
+    assert_eq!(a["objects"].as_array().unwrap().len(), 2);
+    assert_eq!(b["objects"].as_array().unwrap().len(), 2);
+    let merged_dir = dir.join("merged");
+    let (code, _, err) = pvgrasp(&[
+        "eval",
+        "--merge",
+        s(&dir.join("a")),
+        s(&dir.join("b")),
+        "--out",
+        s(&merged_dir),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let merged = read(&merged_dir.join("eval.json"));
+    assert_eq!(untimed(merged), untimed(whole.clone()));
+    for r in rows {
+        assert!(merged_dir.join(r["grasp"].as_str().unwrap()).exists());
+    }
+
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, "{\"objects\": [{\"name\": 3}]}").unwrap();
+    fails(
+        &["eval", s(&bad), "--out", s(&dir.join("x"))],
+        &dir.join("x"),
+        "objects[0].name",
+    );
+    fails(
+        &[
+            "eval",
+            s(&corpus),
+            "--shard",
+            "3/2",
+            "--out",
+            s(&dir.join("y")),
+        ],
+        &dir.join("y"),
+        "shard",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
