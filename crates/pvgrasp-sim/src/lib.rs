@@ -69,6 +69,11 @@ pub struct SimOptions {
     pub hold_time: f64,
     /// Simulate the finger links too (kinematic capsules).
     pub whole_hand: bool,
+    /// Once the fingers touch, recompute the set-points for the contacts they touch (on the
+    /// true surface, which the plan's reconstructed one only approximates) and press again.
+    /// Off by default: over the corpus (640x480, 3 and 4 fingers) 42 of 104 grasps held with
+    /// it, 48 without.
+    pub regrip: bool,
     /// VHACD's voxel resolution for single meshes.
     pub vhacd_resolution: u32,
     /// The success thresholds: the object's motion relative to the hand (m, degrees).
@@ -94,6 +99,7 @@ impl Default for SimOptions {
             shake: Shake::default(),
             hold_time: 0.5,
             whole_hand: false,
+            regrip: false,
             vhacd_resolution: 32,
             max_drift: 0.01,
             max_rotation_deg: 15.0,
@@ -146,7 +152,9 @@ pub struct SimOutcome {
     pub rotation_deg: f64,
     /// The largest force between a fingertip and the object (N).
     pub peak_force_n: f64,
-    /// Per finger, the mean contact force over the last 0.1 s of the squeeze (N).
+    /// Per finger, the force set-point it pressed with at the end (N: the plan's, or the
+    /// regrip's) and its mean contact force over the last 0.1 s of the squeeze (N).
+    pub set_points: Vec<f64>,
     pub squeeze_forces: Vec<f64>,
     /// Steps taken and simulated time (s).
     pub steps: usize,
@@ -204,6 +212,7 @@ pub fn simulate(
     });
     let mut run = Run {
         opts,
+        set_points: closure.set_points.clone(),
         steps: 0,
         peak: 0.0,
     };
@@ -245,20 +254,26 @@ pub fn simulate(
             *d = f / opts.stiffness;
         }
     }
-    let squeeze_steps = (opts.squeeze_time / opts.dt).round() as usize;
-    let mut squeeze_forces = vec![0.0; n];
-    let tail = (0.1 / opts.dt).round().max(1.0) as usize;
-    for k in 0..squeeze_steps {
-        let links = opts.whole_hand.then(|| closed_links.clone());
-        run.step(&mut scene, &bases, &press, &depth, links.as_deref());
-        for (i, d) in depth.iter_mut().enumerate() {
-            let f = scene.tip_force(i);
-            track_force(d, f, closure.set_points[i], opts);
-            if k + tail >= squeeze_steps {
-                squeeze_forces[i] += f / tail as f64;
+    let links = opts.whole_hand.then_some(&closed_links[..]);
+    let mut fingers = Fingers {
+        bases: &bases,
+        press: &press,
+        links,
+        depth,
+    };
+    let mut set_points = closure.set_points.clone();
+    let mut squeeze_forces = fingers.squeeze(&mut scene, &mut run, &set_points);
+    if opts.regrip {
+        if let Some(measured) = regrip(&scene, opts) {
+            // never less than planned: the plan's margin stays
+            for (s, m) in set_points.iter_mut().zip(measured) {
+                *s = s.max(m);
             }
+            squeeze_forces = fingers.squeeze(&mut scene, &mut run, &set_points);
         }
     }
+    run.set_points = set_points;
+    let depth = fingers.depth;
     let grasped = scene.object_pose();
     let (moved, turned) = motion_between(&initial, &grasped, &center);
     if moved > opts.max_drift || turned > opts.max_rotation_deg {
@@ -310,6 +325,63 @@ pub fn simulate(
     Ok(run.outcome(Phase::Held, worst.0, worst.1, squeeze_forces))
 }
 
+/// The fingers at the closed grasp: their bases (m), pressing directions and links (world
+/// frame, before the lift) and the springs' depths (m).
+struct Fingers<'a> {
+    bases: &'a [Vector3<f64>],
+    press: &'a [Vector3<f64>],
+    links: Option<&'a [Vec<Link>]>,
+    depth: Vec<f64>,
+}
+
+impl Fingers<'_> {
+    /// Presses for `squeeze_time`, the force loop bringing each normal force to its
+    /// set-point (N); returns the mean forces over the last 0.1 s (N).
+    fn squeeze(&mut self, scene: &mut Scene, run: &mut Run, set_points: &[f64]) -> Vec<f64> {
+        let opts = run.opts;
+        let steps = (opts.squeeze_time / opts.dt).round() as usize;
+        let tail = (0.1 / opts.dt).round().max(1.0) as usize;
+        let mut mean = vec![0.0; set_points.len()];
+        for k in 0..steps {
+            run.step(scene, self.bases, self.press, &self.depth, self.links);
+            for (i, d) in self.depth.iter_mut().enumerate() {
+                let f = scene.tip_force(i);
+                track_force(d, f, set_points[i], opts);
+                if k + tail >= steps {
+                    mean[i] += f / tail as f64;
+                }
+            }
+        }
+        mean
+    }
+}
+
+/// The set-points of the grip-force program (`pvgrasp::grip`) for the contacts the fingers
+/// touch now, on the true surface (the fingers' touch, as tactile sensing would give it),
+/// about the object's true centre of mass; `None` when a finger touches nothing or no
+/// forces hold.
+fn regrip(scene: &Scene, opts: &SimOptions) -> Option<Vec<f64>> {
+    let (mut points, mut normals) = (Vec::new(), Vec::new());
+    for i in 0..scene.tips.len() {
+        if scene.tip_force(i) <= 0.0 {
+            return None;
+        }
+        let (p, v) = scene.tip_contact(i)?;
+        points.push(p);
+        normals.push(v);
+    }
+    let c = scene.object_center_in_world();
+    let radius = points.iter().map(|p| (p - c).norm()).fold(0.0, f64::max);
+    let grip = pvgrasp::grip::GripOptions {
+        mass: opts.mass,
+        mu: opts.mu,
+        ..pvgrasp::grip::GripOptions::default()
+    };
+    pvgrasp::grip::grip_forces(&points, &normals, &c, radius, &grip)
+        .ok()
+        .map(|g| g.set_points)
+}
+
 /// How far the object's centre of mass `local` (m, object frame) moved (m) and how far the
 /// object turned (degrees) from pose `a` to pose `b` (object → world, or object → hand).
 fn motion_between(
@@ -333,6 +405,7 @@ fn track_force(depth: &mut f64, measured: f64, set_point: f64, opts: &SimOptions
 /// The stepping state shared by the phases.
 struct Run<'a> {
     opts: &'a SimOptions,
+    set_points: Vec<f64>,
     steps: usize,
     peak: f64,
 }
@@ -370,6 +443,7 @@ impl Run<'_> {
             rotation_deg: rotation,
             peak_force_n: self.peak,
             squeeze_forces: squeeze,
+            set_points: self.set_points.clone(),
             steps: self.steps,
             time_s: self.steps as f64 * self.opts.dt,
         }

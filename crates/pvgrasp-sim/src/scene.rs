@@ -273,6 +273,27 @@ impl Scene {
         self.world.bodies[self.bases[i]].set_next_kinematic_position(pose(&p));
     }
 
+    /// Where fingertip `i` touches the object and the object's outward normal there (world
+    /// frame): the surface point nearest the fingertip's centre; `None` when that centre is
+    /// inside the object.
+    pub fn tip_contact(&self, i: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let tip = self.tip(i);
+        let collider = &self.world.colliders[self.object_collider];
+        let proj = collider
+            .shape()
+            .project_point(collider.position(), vector(&tip), false);
+        if proj.is_inside {
+            return None;
+        }
+        let p = from_vector(proj.point);
+        Some((p, (tip - p).try_normalize(1e-12)?))
+    }
+
+    /// The object's centre of mass (m, world frame).
+    pub fn object_center_in_world(&self) -> Vector3<f64> {
+        from_vector(self.world.bodies[self.object].center_of_mass())
+    }
+
     /// Where fingertip `i` is (m, world frame).
     pub fn tip(&self, i: usize) -> Vector3<f64> {
         from_vector(self.world.bodies[self.tips[i]].translation())

@@ -148,3 +148,26 @@ fn a_link_through_the_object_counts_only_with_the_whole_hand() {
     let hand = simulate(&cube, &path, &closure, &whole).unwrap();
     assert!(!hand.success, "{hand:?}");
 }
+
+/// The regrip recomputes the set-points for the contacts the fingers touch: never below the
+/// plan's, and the cube still held.
+#[test]
+fn the_regrip_keeps_the_plans_margin() {
+    let cube = cuboid(Vector3::new(SIDE, SIDE, SIDE));
+    let (contacts, normals): (Vec<_>, Vec<_>) = (0..3)
+        .map(|k| on_cube(std::f64::consts::TAU * k as f64 / 3.0))
+        .unzip();
+    let closure = Closure {
+        contacts: contacts.clone(),
+        normals: normals.clone(),
+        set_points: vec![1.5; 3],
+    };
+    let opts = SimOptions {
+        regrip: true,
+        ..SimOptions::default()
+    };
+    let o = simulate(&cube, &straight_in(&contacts, &normals), &closure, &opts).unwrap();
+    assert!(o.success, "{o:?}");
+    assert!(o.set_points.iter().all(|&s| s >= 1.5), "{:?}", o.set_points);
+    assert!(o.set_points.iter().any(|&s| s > 1.5), "{:?}", o.set_points);
+}

@@ -12,8 +12,7 @@
 //! same summary; only measured times differ from run to run).
 
 use super::plan::{PipelineArgs, Planned};
-use super::render::CaptureArgs;
-use super::run::{ObjectRun, SimArgs};
+use super::run::{ObjectArgs, ObjectRun, SimArgs};
 use super::write_json;
 use crate::output::Staged;
 use anyhow::{anyhow, bail, Context, Result};
@@ -36,11 +35,7 @@ pub struct Args {
     #[arg(long, num_args = 1..)]
     pub merge: Vec<PathBuf>,
     #[command(flatten)]
-    pub simulation: SimArgs,
-    #[command(flatten)]
-    pub capture: CaptureArgs,
-    #[command(flatten)]
-    pub pipeline: PipelineArgs,
+    pub object: ObjectArgs,
 }
 
 /// Parses `K/N`.
@@ -96,13 +91,8 @@ fn corpus(path: &Path) -> Result<Vec<Entry>> {
             })
             .collect());
     }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    let v: Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-    let list = v["objects"]
-        .as_array()
-        .ok_or_else(|| anyhow!("{}: no \"objects\" array", path.display()))?;
+    let v = read_json(path)?;
+    let list = objects_of(&v, path)?;
     let base = path.parent().unwrap_or(Path::new("."));
     list.iter()
         .enumerate()
@@ -122,27 +112,26 @@ fn corpus(path: &Path) -> Result<Vec<Entry>> {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let Some(config) = args.pipeline.config()? else {
+    let ObjectArgs {
+        simulation,
+        capture,
+        pipeline: p,
+    } = &args.object;
+    let Some(config) = p.config()? else {
         return Ok(());
     };
-    let out = args
-        .pipeline
-        .outputs
-        .out
-        .as_ref()
-        .expect("clap requires --out");
+    let out = p.outputs.out.as_ref().expect("clap requires --out");
     if !args.merge.is_empty() {
         return merge(&args.merge, out);
     }
     let corpus_path = args.corpus.as_ref().expect("clap requires CORPUS");
     let entries = corpus(corpus_path)?;
-    let p = &args.pipeline;
     let counts: Vec<u8> = if p.planning.fingers.is_some() || p.planning.finger_set.is_some() {
         vec![0]
     } else {
         vec![3, 4]
     };
-    let mut capture_args = args.capture.clone();
+    let mut capture_args = capture.clone();
     capture_args.stations = capture_args.stations.or(Some(config.stations.clone()));
     let capture = capture_args.options()?;
     let hand = p.hand.load()?;
@@ -157,7 +146,7 @@ pub fn run(args: Args) -> Result<()> {
     let bar = crate::output::progress(cases.len() as u64, "eval");
     let sim = SimArgs {
         simulate: true,
-        ..args.simulation.clone()
+        ..simulation.clone()
     };
     let rows: Vec<Value> = cases
         .par_iter()
@@ -379,14 +368,8 @@ fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     let mut rows = Vec::new();
     for dir in dirs {
         let path = dir.join("eval.json");
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("{}: cannot read", path.display()))?;
-        let v: Value =
-            serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-        let objects = v["objects"]
-            .as_array()
-            .ok_or_else(|| anyhow!("{}: no \"objects\" array", path.display()))?;
-        for r in objects {
+        let v = read_json(&path)?;
+        for r in objects_of(&v, &path)? {
             if r["case"].as_u64().is_none() {
                 bail!("{}: a row without its \"case\" index", path.display());
             }
@@ -409,6 +392,20 @@ fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     staged.commit()?;
     crate::output::status(format_args!("{}", summary_line(&eval["summary"])));
     Ok(())
+}
+
+/// The JSON of the file at `path`.
+fn read_json(path: &Path) -> Result<Value> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))
+}
+
+/// The `objects` array of `v`, read from `path`.
+fn objects_of<'v>(v: &'v Value, path: &Path) -> Result<&'v Vec<Value>> {
+    v["objects"]
+        .as_array()
+        .ok_or_else(|| anyhow!("{}: no \"objects\" array", path.display()))
 }
 
 /// Copies the files of folder `from` into `to` (created).

@@ -28,6 +28,13 @@ pub struct Args {
     #[arg(long)]
     pub use_masks: bool,
     #[command(flatten)]
+    pub object: ObjectArgs,
+}
+
+/// The options of `run` and `eval` past their input: simulation, capture, pipeline.
+#[derive(clap::Args)]
+pub struct ObjectArgs {
+    #[command(flatten)]
     pub simulation: SimArgs,
     #[command(flatten)]
     pub capture: CaptureArgs,
@@ -49,6 +56,10 @@ pub struct SimArgs {
     /// set-points.
     #[arg(long, value_parser = super::options::positive)]
     pub grip_force: Option<f64>,
+    /// Once the fingers touch, recompute the set-points for the contacts they touch on the true
+    /// surface and press again (never below the plan's).
+    #[arg(long)]
+    pub regrip: bool,
 }
 
 /// A grasp that cannot hold the weight is still executed, every finger pressing with this (N).
@@ -73,13 +84,14 @@ impl SimArgs {
             mass: opts.grip.mass,
             mu: opts.grip.mu,
             whole_hand: self.whole_hand,
+            regrip: self.regrip,
             ..SimOptions::default()
         };
         let o = simulate_plan(mesh, plan, hand, &set_points, &sim)?;
         Ok(json!({
             "success": o.success, "phase": o.phase.name(), "drift_m": o.drift_m,
             "rotation_deg": o.rotation_deg, "peak_force_n": o.peak_force_n, "engine": "rapier3d",
-            "set_points_n": set_points, "set_points_from": source,
+            "set_points_n": o.set_points, "set_points_from": if self.regrip { "regrip" } else { source },
             "squeeze_forces_n": o.squeeze_forces, "whole_hand": self.whole_hand,
             "steps": o.steps, "simulated_s": o.time_s, "mass_kg": sim.mass, "mu": sim.mu,
         }))
@@ -129,12 +141,16 @@ impl ObjectRun<'_> {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let Some(config) = args.pipeline.config()? else {
+    let ObjectArgs {
+        simulation,
+        capture,
+        pipeline: p,
+    } = &args.object;
+    let Some(config) = p.config()? else {
         return Ok(());
     };
-    let p = &args.pipeline;
     let mesh_arg = args.mesh.as_deref().expect("clap requires MESH");
-    let mut capture_args = args.capture.clone();
+    let mut capture_args = capture.clone();
     capture_args.stations = capture_args.stations.or(Some(config.stations.clone()));
     let opts = capture_args.options()?;
     let (name, mesh) = mesh_argument(mesh_arg)?;
@@ -151,7 +167,7 @@ pub fn run(args: Args) -> Result<()> {
             config: &config,
             outputs: &p.outputs,
         },
-        simulation: Some(&args.simulation),
+        simulation: Some(simulation),
     };
     let (summary, grasp) = object
         .run(staged.path(), &mut |_, _| {})
