@@ -134,8 +134,16 @@ pub fn run(args: Args) -> Result<()> {
         candidates: args.candidates,
         ..GlobalOptions::default()
     };
-    let result = table_one(&posed, table, &hand, &opts, &k_cms, &global)
-        .map_err(|e| anyhow::anyhow!("{input}: {e}"))?;
+    // one k_cm at a time, so that the progress bar moves
+    let bar = crate::output::progress(k_cms.len() as u64, "compare");
+    let mut result = Table { rows: Vec::new() };
+    for &k in &k_cms {
+        let part = table_one(&posed, table, &hand, &opts, &[k], &global)
+            .map_err(|e| anyhow::anyhow!("{input}: {e}"))?;
+        result.rows.extend(part.rows);
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
     let staged = Staged::new(out)?;
     write_json(
         &staged.path().join("compare.json"),

@@ -218,6 +218,7 @@ fn evaluate(
                 planning: &pipeline.planning,
                 config,
                 outputs: &pipeline.outputs,
+                warn: false,
             },
             simulation: Some(sim),
         };

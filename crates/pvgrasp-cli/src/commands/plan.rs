@@ -236,6 +236,7 @@ pub fn run(args: Args) -> Result<()> {
         planning: &p.planning,
         config: &config,
         outputs: &p.outputs,
+        warn: true,
     };
     let (summary, _) =
         planned.write(&views, staged.path(), (load_ms, t0), &mut |_, _, _| Ok(()))?;
@@ -250,6 +251,8 @@ pub struct Planned<'a> {
     pub planning: &'a PlanningArgs,
     pub config: &'a Config,
     pub outputs: &'a OutputArgs,
+    /// Print the warnings on stderr (they are in grasp.json either way).
+    pub warn: bool,
 }
 
 impl Planned<'_> {
@@ -274,7 +277,9 @@ impl Planned<'_> {
         let silhouettes_ms = t1.elapsed().as_secs_f64() * 1e3;
         let warnings = genus_warnings(&sils);
         for w in &warnings {
-            eprintln!("warning: {w}");
+            if self.warn {
+                eprintln!("warning: {w}");
+            }
         }
         let plan = plan_views(views, sils, hand, &opts)?;
         let t2 = Instant::now();
@@ -295,7 +300,9 @@ impl Planned<'_> {
                 "grip forces: {}",
                 grasp["grip"]["error"].as_str().unwrap_or("")
             );
-            eprintln!("warning: {w}");
+            if self.warn {
+                eprintln!("warning: {w}");
+            }
             warnings.push(w);
         }
         let t = &plan.times;

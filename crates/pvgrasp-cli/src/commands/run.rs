@@ -91,7 +91,7 @@ impl SimArgs {
         Ok(json!({
             "success": o.success, "phase": o.phase.name(), "drift_m": o.drift_m,
             "rotation_deg": o.rotation_deg, "peak_force_n": o.peak_force_n, "engine": "rapier3d",
-            "set_points_n": o.set_points, "set_points_from": if self.regrip { "regrip" } else { source },
+            "set_points_n": o.set_points, "set_points_from": if o.set_points != set_points { "regrip" } else { source },
             "squeeze_forces_n": o.squeeze_forces, "whole_hand": self.whole_hand,
             "steps": o.steps, "simulated_s": o.time_s, "mass_kg": sim.mass, "mu": sim.mu,
         }))
@@ -166,6 +166,7 @@ pub fn run(args: Args) -> Result<()> {
             planning: &p.planning,
             config: &config,
             outputs: &p.outputs,
+            warn: true,
         },
         simulation: Some(simulation),
     };
