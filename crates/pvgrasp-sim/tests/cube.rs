@@ -43,6 +43,21 @@ fn on_cube(a: f64) -> (Vector3<f64>, Vector3<f64>) {
     (Vector3::new(0.0, 0.0, h) + d * s, normal)
 }
 
+/// Three fingers 120° apart round the cube's middle, each pressing with `force` (N): the
+/// closure and the straight path to it.
+fn three_round(force: f64) -> (Closure, HandPath) {
+    let (contacts, normals): (Vec<_>, Vec<_>) = (0..3)
+        .map(|k| on_cube(std::f64::consts::TAU * k as f64 / 3.0))
+        .unzip();
+    let path = straight_in(&contacts, &normals);
+    let closure = Closure {
+        contacts,
+        normals,
+        set_points: vec![force; 3],
+    };
+    (closure, path)
+}
+
 #[test]
 fn three_fingers_round_a_cube_hold_it_and_two_on_one_side_do_not() {
     let cube = cuboid(Vector3::new(SIDE, SIDE, SIDE));
@@ -100,15 +115,7 @@ fn three_fingers_round_a_cube_hold_it_and_two_on_one_side_do_not() {
 #[test]
 fn the_outcome_is_the_same_on_every_run() {
     let cube = cuboid(Vector3::new(SIDE, SIDE, SIDE));
-    let (contacts, normals): (Vec<_>, Vec<_>) = (0..3)
-        .map(|k| on_cube(std::f64::consts::TAU * k as f64 / 3.0))
-        .unzip();
-    let closure = Closure {
-        contacts: contacts.clone(),
-        normals: normals.clone(),
-        set_points: vec![1.5; 3],
-    };
-    let path = straight_in(&contacts, &normals);
+    let (closure, path) = three_round(1.5);
     let opts = SimOptions::default();
     let a = simulate(&cube, &path, &closure, &opts).unwrap();
     let b = simulate(&cube, &path, &closure, &opts).unwrap();
@@ -120,10 +127,7 @@ fn the_outcome_is_the_same_on_every_run() {
 #[test]
 fn a_link_through_the_object_counts_only_with_the_whole_hand() {
     let cube = cuboid(Vector3::new(SIDE, SIDE, SIDE));
-    let (contacts, normals): (Vec<_>, Vec<_>) = (0..3)
-        .map(|k| on_cube(std::f64::consts::TAU * k as f64 / 3.0))
-        .unzip();
-    let mut path = straight_in(&contacts, &normals);
+    let (closure, mut path) = three_round(2.0);
     // finger 0's link: a capsule that ends 1 cm inside the cube's top face
     let link = |z: f64| pvgrasp_sim::path::Link {
         a: Vector3::new(0.0, 0.0, z + 0.04),
@@ -134,11 +138,6 @@ fn a_link_through_the_object_counts_only_with_the_whole_hand() {
         vec![vec![link(0.09)], Vec::new(), Vec::new()],
         vec![vec![link(SIDE - 0.01)], Vec::new(), Vec::new()],
     ];
-    let closure = Closure {
-        contacts: contacts.clone(),
-        normals: normals.clone(),
-        set_points: vec![2.0; 3],
-    };
     let tips = simulate(&cube, &path, &closure, &SimOptions::default()).unwrap();
     assert!(tips.success, "{tips:?}");
     let whole = SimOptions {
@@ -154,19 +153,12 @@ fn a_link_through_the_object_counts_only_with_the_whole_hand() {
 #[test]
 fn the_regrip_keeps_the_plans_margin() {
     let cube = cuboid(Vector3::new(SIDE, SIDE, SIDE));
-    let (contacts, normals): (Vec<_>, Vec<_>) = (0..3)
-        .map(|k| on_cube(std::f64::consts::TAU * k as f64 / 3.0))
-        .unzip();
-    let closure = Closure {
-        contacts: contacts.clone(),
-        normals: normals.clone(),
-        set_points: vec![1.5; 3],
-    };
+    let (closure, path) = three_round(1.5);
     let opts = SimOptions {
         regrip: true,
         ..SimOptions::default()
     };
-    let o = simulate(&cube, &straight_in(&contacts, &normals), &closure, &opts).unwrap();
+    let o = simulate(&cube, &path, &closure, &opts).unwrap();
     assert!(o.success, "{o:?}");
     assert!(o.set_points.iter().all(|&s| s >= 1.5), "{:?}", o.set_points);
     assert!(o.set_points.iter().any(|&s| s > 1.5), "{:?}", o.set_points);

@@ -112,14 +112,14 @@ fn corpus(path: &Path) -> Result<Vec<Entry>> {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let ObjectArgs {
-        simulation,
-        capture,
-        pipeline: p,
-    } = &args.object;
-    let Some(config) = p.config()? else {
+    let Some((config, capture)) = args.object.config()? else {
         return Ok(());
     };
+    let ObjectArgs {
+        simulation,
+        pipeline: p,
+        ..
+    } = &args.object;
     let out = p.outputs.out.as_ref().expect("clap requires --out");
     if !args.merge.is_empty() {
         return merge(&args.merge, out);
@@ -131,9 +131,6 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         vec![3, 4]
     };
-    let mut capture_args = capture.clone();
-    capture_args.stations = capture_args.stations.or(Some(config.stations.clone()));
-    let capture = capture_args.options()?;
     let hand = p.hand.load()?;
     let cases: Vec<(usize, &Entry, u8)> = entries
         .iter()

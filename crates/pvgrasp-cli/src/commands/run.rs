@@ -4,6 +4,7 @@
 //! (pvgrasp-sim) and add grasp.json's `simulation` block. Everything appears at once or not at
 //! all.
 
+use super::config::Config;
 use super::mesh_argument;
 use super::plan::{PipelineArgs, Planned};
 use super::render::CaptureArgs;
@@ -140,19 +141,30 @@ impl ObjectRun<'_> {
     }
 }
 
+impl ObjectArgs {
+    /// The effective configuration (`PipelineArgs::config`; `None` after `--print-config`) and
+    /// the capture's options, its stations from the configuration unless given.
+    pub fn config(&self) -> Result<Option<(Config, CaptureOptions)>> {
+        let Some(config) = self.pipeline.config()? else {
+            return Ok(None);
+        };
+        let mut capture = self.capture.clone();
+        capture.stations = capture.stations.or(Some(config.stations.clone()));
+        let opts = capture.options()?;
+        Ok(Some((config, opts)))
+    }
+}
+
 pub fn run(args: Args) -> Result<()> {
-    let ObjectArgs {
-        simulation,
-        capture,
-        pipeline: p,
-    } = &args.object;
-    let Some(config) = p.config()? else {
+    let Some((config, opts)) = args.object.config()? else {
         return Ok(());
     };
+    let ObjectArgs {
+        simulation,
+        pipeline: p,
+        ..
+    } = &args.object;
     let mesh_arg = args.mesh.as_deref().expect("clap requires MESH");
-    let mut capture_args = capture.clone();
-    capture_args.stations = capture_args.stations.or(Some(config.stations.clone()));
-    let opts = capture_args.options()?;
     let (name, mesh) = mesh_argument(mesh_arg)?;
     let hand = p.hand.load()?;
     let out = p.outputs.out.as_ref().expect("clap requires --out");
