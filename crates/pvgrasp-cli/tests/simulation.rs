@@ -11,7 +11,8 @@ fn read(path: &Path) -> Value {
 }
 
 /// The forces of grasp.json hold the object's weight: they sum to m g upward and have no
-/// torque about c_m; each lies inside its friction cone; the simulation block names a phase.
+/// torque about c_m; each lies inside its friction cone; the simulation block names a phase;
+/// scene.glb reads back with every item.
 #[test]
 fn run_simulate_writes_balanced_grip_forces_and_the_outcome() {
     let dir = temp("simulate");
@@ -74,6 +75,24 @@ fn run_simulate_writes_balanced_grip_forces_and_the_outcome() {
     );
     assert_eq!(sim["success"], Value::Bool(phase == "held"));
     assert!(sim["drift_m"].as_f64().unwrap().is_finite());
+    // scene.glb: the surface, and per finger its contact, normal, path and finger, under one
+    // root node; the surface with every membrane point
+    let glb = gltf::Gltf::open(out.join("scene.glb")).unwrap();
+    let fingers = g["contacts"].as_array().unwrap().len();
+    assert_eq!(glb.meshes().count(), 1 + 4 * fingers);
+    assert_eq!(glb.nodes().count(), 2 + 4 * fingers);
+    let surface = glb.meshes().next().unwrap();
+    assert_eq!(surface.name(), Some("surface"));
+    let positions = surface
+        .primitives()
+        .next()
+        .unwrap()
+        .get(&gltf::Semantic::Positions)
+        .unwrap();
+    assert_eq!(
+        positions.count() as u64,
+        g["reconstruction"]["points"].as_u64().unwrap()
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -30,6 +30,7 @@ pub mod acquisition;
 pub mod camera;
 pub mod capture;
 pub mod fidelity;
+pub mod glb;
 pub mod global;
 pub mod grasp;
 pub mod grip;

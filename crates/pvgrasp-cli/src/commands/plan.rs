@@ -1,7 +1,8 @@
 //! `pvgrasp plan VIEWS --out DIR`: reconstruct the object from posed views and plan the
 //! hand's grasp and motion while the surface forms (§II–§VI).
 //!
-//! Writes `surface.ply`, `trajectory.csv` and `grasp.json` (the `object`, `contacts`, `hand`,
+//! Writes `surface.ply`, `trajectory.csv`, `scene.glb` (the surface, contacts, normals,
+//! fingertip paths and the closed hand, for any 3-D viewer: `pvgrasp::glb`) and `grasp.json` (the `object`, `contacts`, `hand`,
 //! `reconstruction`, `planner`, `timing_ms` and `trajectory` entries of INTERFACE.md, and
 //! `motion`, `parallel` and `warnings`); with `--dump-stages` also `stages/` (the preshapes,
 //! every `--dump-every`-th membrane snapshot as PLY, the planner's grasp sequence).
@@ -287,6 +288,12 @@ impl Planned<'_> {
         let ply = dir.join("surface.ply");
         write_ply(&rec.surface, &ply)
             .with_context(|| format!("{}: cannot write", ply.display()))?;
+        let glb = dir.join("scene.glb");
+        std::fs::write(
+            &glb,
+            pvgrasp::glb::write_glb(&pvgrasp::glb::plan_scene(&plan, hand)),
+        )
+        .with_context(|| format!("{}: cannot write", glb.display()))?;
         let csv = dir.join("trajectory.csv");
         std::fs::write(&csv, plan.trajectory.to_csv())
             .with_context(|| format!("{}: cannot write", csv.display()))?;
