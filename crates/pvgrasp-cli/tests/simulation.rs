@@ -167,6 +167,13 @@ fn eval_runs_a_folder_and_its_shards_merge_into_the_same_result() {
         .filter(|r| r["simulation"]["success"] == Value::Bool(true))
         .count();
     assert_eq!(whole["summary"]["held"].as_u64().unwrap() as usize, held);
+    let phases = &whole["summary"]["phases"];
+    let lost: u64 = ["closing", "lift", "shake"]
+        .iter()
+        .map(|p| phases[p].as_u64().unwrap())
+        .sum();
+    assert_eq!(phases["held"].as_u64().unwrap() as usize, held);
+    assert_eq!(lost as usize + held, rows.len());
     assert_eq!(whole["summary"]["by_fingers"]["3"]["objects"], 2);
     let md = std::fs::read_to_string(dir.join("whole/eval.md")).unwrap();
     assert_eq!(

@@ -285,8 +285,23 @@ fn summary(rows: &[Value]) -> Value {
             let v: Vec<f64> = planned.iter().filter_map(|r| f(r)).collect();
             Stats::of(v).median
         };
+        // where the others were lost, and how many of those the grip-force program could not
+        // hold at all
+        let mut phases = serde_json::Map::new();
+        for phase in ["held", "closing", "lift", "shake"] {
+            let n = planned
+                .iter()
+                .filter(|r| r["simulation"]["phase"] == phase)
+                .count();
+            phases.insert(phase.into(), json!(n));
+        }
+        let cannot = planned
+            .iter()
+            .filter(|r| r["grip"]["holds"] == json!(false))
+            .count();
         json!({
             "objects": rows.len(), "planned": planned.len(), "held": held,
+            "phases": phases, "grip_cannot_hold": cannot,
             "success_rate": if planned.is_empty() { 0.0 } else { held as f64 / planned.len() as f64 },
             "median_reconstruction_mm": median(&|r| r["reconstruction"]["mean_mm"].as_f64()),
             "median_drift_mm": median(&|r| r["simulation"]["drift_m"].as_f64().map(|d| d * 1e3)),
@@ -307,13 +322,19 @@ fn summary(rows: &[Value]) -> Value {
 }
 
 fn summary_line(s: &Value) -> String {
+    let p = &s["phases"];
     format!(
-        "{} of {} planned grasps held ({:.0}%), {} of {} cases planned",
+        "{} of {} planned grasps held ({:.0}%), {} of {} cases planned; lost on closing {}, \
+         in the lift {}, in the shake {}; the grip-force program found no forces for {}",
         s["held"],
         s["planned"],
         100.0 * s["success_rate"].as_f64().unwrap_or(0.0),
         s["planned"],
-        s["objects"]
+        s["objects"],
+        p["closing"],
+        p["lift"],
+        p["shake"],
+        s["grip_cannot_hold"]
     )
 }
 
