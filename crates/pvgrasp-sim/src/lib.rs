@@ -6,9 +6,9 @@
 //!
 //! The fingertips are spheres of the hand's fingertip radius (dynamic bodies of `tip_mass`,
 //! without gravity), each hanging from its finger — a kinematic body the hand carries — by a
-//! prismatic joint along its contact's pressing direction −n, whose motor is the impedance law
-//! F = K (depth − s) − D ṡ (s the fingertip's travel past its finger, `stiffness` K,
-//! `damping` D): the normal force is regulated, the finger holds its place across it (an
+//! prismatic joint along its contact's pressing direction −n, and pushed along it by the
+//! impedance law F = K (depth − s) − D ṡ (s the fingertip's travel past its finger,
+//! `stiffness` K, `damping` D; an applied force, see `scene`): the normal force is regulated, the finger holds its place across it (an
 //! isotropic spring toward a point inside the object let the fingertips slide round it when
 //! the hand turned). Up to the closed grasp the fingers follow the planned fingertip centres
 //! with depth 0; then (squeeze, lift, shake) they stay at the contacts, carried by the hand's
@@ -26,8 +26,9 @@
 //! The optional whole-hand mode adds the finger links as kinematic capsules following the
 //! planned joints (then M(t)), so that a link that hits the object counts.
 //!
-//! Fixed time step, one thread, rapier's enhanced determinism: the outcome does not depend on
-//! the machine's load.
+//! Fixed time step, one thread: the outcome does not depend on the machine's load. (Not
+//! rapier's `enhanced-determinism` feature: it turns on libm arithmetic in parry3d-f64 for the
+//! whole build, which moved the planner's surface queries enough to change a corpus grasp.)
 
 pub mod motion;
 pub mod path;
@@ -202,8 +203,6 @@ pub fn simulate(
         press: &press,
         tip_radius: path.fingertip_radius,
         tip_mass: opts.tip_mass,
-        stiffness: opts.stiffness,
-        damping: opts.damping,
         links: if opts.whole_hand {
             &start_links
         } else {
@@ -218,7 +217,7 @@ pub fn simulate(
     };
     let initial = scene.object_pose();
     let center = scene.object_center();
-    // approach and closing along the plan, the motors holding the fingertips at their bases;
+    // approach and closing along the plan, the springs holding the fingertips at their bases;
     // from the closing on, a finger that meets the object before its contact (the true
     // surface lies inside the reconstructed one there, or its normal differs) holds back so
     // as to press no harder than its set-point (a guarded move)
@@ -227,7 +226,7 @@ pub fn simulate(
     while (run.steps as f64) * opts.dt < t_close {
         let t = (run.steps + 1) as f64 * opts.dt;
         let links = opts.whole_hand.then(|| path.links_at(t));
-        run.step(
+        let forces = run.step(
             &mut scene,
             &path.fingertips_at(t),
             &press,
@@ -236,12 +235,12 @@ pub fn simulate(
         );
         if t >= path.closing_start {
             for (i, d) in depth.iter_mut().enumerate() {
-                track_force(d, scene.tip_force(i), closure.set_points[i], opts);
+                track_force(d, forces[i], closure.set_points[i], opts);
                 *d = d.min(0.0);
             }
         }
     }
-    // squeeze: the motors press past the contacts, the depth following the force set-points;
+    // squeeze: the springs press past the contacts, the depth following the force set-points;
     // the object is free from now on
     scene.release_object();
     let closed_links = path.links_at(t_close);
@@ -343,9 +342,9 @@ impl Fingers<'_> {
         let tail = (0.1 / opts.dt).round().max(1.0) as usize;
         let mut mean = vec![0.0; set_points.len()];
         for k in 0..steps {
-            run.step(scene, self.bases, self.press, &self.depth, self.links);
+            let forces = run.step(scene, self.bases, self.press, &self.depth, self.links);
             for (i, d) in self.depth.iter_mut().enumerate() {
-                let f = scene.tip_force(i);
+                let f = forces[i];
                 track_force(d, f, set_points[i], opts);
                 if k + tail >= steps {
                     mean[i] += f / tail as f64;
@@ -412,7 +411,8 @@ struct Run<'a> {
 
 impl Run<'_> {
     /// One step, the fingers' bases moved to `bases` with pressing directions `press` and
-    /// motor targets `depth` (m) for its end, the links (if any) to `links`.
+    /// spring depths `depth` (m) for its end, the links (if any) to `links`; returns each
+    /// fingertip's force on the object over the step (N).
     fn step(
         &mut self,
         scene: &mut Scene,
@@ -420,7 +420,7 @@ impl Run<'_> {
         press: &[Vector3<f64>],
         depth: &[f64],
         links: Option<&[Vec<Link>]>,
-    ) {
+    ) -> Vec<f64> {
         let o = self.opts;
         for i in 0..bases.len() {
             scene.drive(i, &bases[i], &press[i], depth[i], o.stiffness, o.damping);
@@ -430,9 +430,9 @@ impl Run<'_> {
         }
         scene.world.step();
         self.steps += 1;
-        for i in 0..scene.tips.len() {
-            self.peak = self.peak.max(scene.tip_force(i));
-        }
+        let forces: Vec<f64> = (0..scene.tips.len()).map(|i| scene.tip_force(i)).collect();
+        self.peak = forces.iter().fold(self.peak, |a, &b| a.max(b));
+        forces
     }
 
     fn outcome(&self, phase: Phase, drift: f64, rotation: f64, squeeze: Vec<f64>) -> SimOutcome {

@@ -10,8 +10,8 @@
 //! constraints giving way to each other, and the grip fell to half its set-point.)
 //!
 //! The object: a multi-part mesh is the union of its parts (objects README), each taken as its
-//! convex hull; a single mesh is decomposed into convex parts by parry3d's VHACD. One
-//! compound collider, its density set so that the object weighs `mass`.
+//! convex hull; a single mesh is its hull when convex, else decomposed into convex parts by
+//! parry3d's VHACD. One collider, its density set so that the object weighs `mass`.
 //!
 //! Collision groups: the object touches everything; the table the object and the fingertips;
 //! the links only the object (they would otherwise fight the fingertips they carry).
@@ -59,7 +59,8 @@ fn pose(iso: &Isometry3<f64>) -> Pose {
 }
 
 /// The object's shape: its parts' convex hulls; a single mesh's hull when it is convex (within
-/// 2% of volume), else its VHACD decomposition at `resolution` voxels along its longest side. `None` when no part has a hull.
+/// 2% of volume), else its VHACD decomposition at `resolution` voxels along its longest side.
+/// `None` when no part has a hull.
 pub fn object_shape(mesh: &Mesh, resolution: u32) -> Option<SharedShape> {
     let point = |i: u32| vector(&mesh.vertices[i as usize]);
     if mesh.parts.len() > 1 {
@@ -104,14 +105,13 @@ pub struct Scene {
     pub table: Option<ColliderHandle>,
     pub tips: Vec<RigidBodyHandle>,
     pub tip_colliders: Vec<ColliderHandle>,
-    /// Per fingertip, the kinematic body it hangs from and the joint.
+    /// Per fingertip, the kinematic body it hangs from.
     pub bases: Vec<RigidBodyHandle>,
-    pub joints: Vec<ImpulseJointHandle>,
     /// Per fingertip, its pressing direction at the start (unit, world frame) and the base's
     /// turn then (its x axis along it).
     start_press: Vec<(Vector3<f64>, nalgebra::UnitQuaternion<f64>)>,
-    /// Per finger, its links' kinematic bodies and their lengths (m).
-    pub links: Vec<Vec<(RigidBodyHandle, f64)>>,
+    /// Per finger, its links' kinematic bodies.
+    pub links: Vec<Vec<RigidBodyHandle>>,
 }
 
 /// What the scene is built from.
@@ -127,9 +127,6 @@ pub struct SceneSpec<'a> {
     pub press: &'a [Vector3<f64>],
     pub tip_radius: f64,
     pub tip_mass: f64,
-    /// The joint motor's stiffness (N/m) and damping (N s/m).
-    pub stiffness: f64,
-    pub damping: f64,
     /// Per finger, its links at the start (empty: fingertips only).
     pub links: &'a [Vec<Link>],
 }
@@ -170,7 +167,6 @@ impl Scene {
         let mut tips = Vec::new();
         let mut tip_colliders = Vec::new();
         let mut bases = Vec::new();
-        let mut joints = Vec::new();
         let mut start_press = Vec::new();
         for (c, d) in spec.tips.iter().zip(spec.press) {
             let turn = x_to(d);
@@ -192,7 +188,7 @@ impl Scene {
                 Some(body),
             );
             let joint = PrismaticJointBuilder::new(Vector::X).limits([-0.03, 0.05]);
-            joints.push(world.insert_impulse_joint(base, body, joint));
+            world.insert_impulse_joint(base, body, joint);
             tips.push(body);
             tip_colliders.push(collider);
             bases.push(base);
@@ -211,7 +207,7 @@ impl Scene {
                         .collision_groups(groups(LINKS, OBJECT)),
                     Some(body),
                 );
-                bodies.push((body, length));
+                bodies.push(body);
             }
             links.push(bodies);
         }
@@ -223,7 +219,6 @@ impl Scene {
             tips,
             tip_colliders,
             bases,
-            joints,
             start_press,
             links,
         }
@@ -302,7 +297,7 @@ impl Scene {
     /// Moves the links' kinematic bodies to `links` at the next step.
     pub fn move_links(&mut self, links: &[Vec<Link>]) {
         for (bodies, finger) in self.links.iter().zip(links) {
-            for ((body, _), l) in bodies.iter().zip(finger) {
+            for (body, l) in bodies.iter().zip(finger) {
                 self.world.bodies[*body].set_next_kinematic_position(pose(&link_pose(l)));
             }
         }
@@ -333,19 +328,24 @@ impl Scene {
     }
 }
 
+/// The least turn that takes the unit axis `from` to the direction `to`; a half turn about
+/// `across` (a unit axis square to `from`) when `to` points the other way.
+fn turn_taking(
+    from: &Vector3<f64>,
+    to: &Vector3<f64>,
+    across: &nalgebra::Unit<Vector3<f64>>,
+) -> nalgebra::UnitQuaternion<f64> {
+    nalgebra::UnitQuaternion::rotation_between(from, to)
+        .unwrap_or_else(|| nalgebra::UnitQuaternion::from_axis_angle(across, std::f64::consts::PI))
+}
+
 /// A turn that takes the x axis to the unit pressing direction `press`.
 fn x_to(press: &Vector3<f64>) -> nalgebra::UnitQuaternion<f64> {
-    nalgebra::UnitQuaternion::rotation_between(&Vector3::x(), press).unwrap_or_else(|| {
-        nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
-    })
+    turn_taking(&Vector3::x(), press, &Vector3::z_axis())
 }
 
 /// The pose of a link's capsule body: at the segment's middle, its z axis along the segment.
 fn link_pose(l: &Link) -> Isometry3<f64> {
-    let axis = l.b - l.a;
-    let turn =
-        nalgebra::UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
-            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-        });
+    let turn = turn_taking(&Vector3::z(), &(l.b - l.a), &Vector3::x_axis());
     Isometry3::from_parts(nalgebra::Translation3::from((l.a + l.b) * 0.5), turn)
 }

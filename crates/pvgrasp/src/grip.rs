@@ -159,13 +159,19 @@ pub fn grip_forces(
         Some(d) => load_cases(weight, opts.mass, radius, &d),
         None => vec![weight],
     };
-    // the margin and the safety factor first, then each given up in turn
-    let attempts = [
-        (&cases[..], opts.friction_safety),
-        (&cases[..1], opts.friction_safety),
-        (&cases[..], 1.0),
-        (&cases[..1], 1.0),
-    ];
+    // the margin and the safety factor first, then each given up in turn (each program once:
+    // without a margin or a safety factor some of the four are the same)
+    let mut attempts: Vec<(&[[f64; 6]], f64)> = Vec::new();
+    for safety in [opts.friction_safety, 1.0] {
+        for attempt in [(&cases[..], safety), (&cases[..1], safety)] {
+            if !attempts
+                .iter()
+                .any(|a| a.0.len() == attempt.0.len() && a.1 == attempt.1)
+            {
+                attempts.push(attempt);
+            }
+        }
+    }
     for (cases, safety) in attempts {
         let found = solve(positions, &normals, center, cases, opts.mu / safety, opts)?;
         if let Some(mut g) = found.filter(|g| g.max_normal <= opts.max_normal) {

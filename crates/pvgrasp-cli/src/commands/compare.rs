@@ -4,7 +4,7 @@
 //! the one given). Writes `compare.json` (INTERFACE.md) and `compare.md` (the table), and
 //! prints the table.
 
-use super::plan::PipelineArgs;
+use super::plan::{posed, PipelineArgs};
 use super::render::CaptureArgs;
 use super::segment::silhouettes;
 use super::{mesh_argument, write_json};
@@ -110,7 +110,7 @@ pub fn run(args: Args) -> Result<()> {
             },
         )?;
         let sils = silhouettes(&v, args.use_masks)?;
-        let posed: Vec<_> = v.frames.iter().map(|f| f.spec.camera).zip(sils).collect();
+        let posed = posed(&v, sils);
         let name = path
             .file_stem()
             .map_or("views".into(), |s| s.to_string_lossy().into_owned());

@@ -8,7 +8,7 @@
 //! as its compare.json and compare.md.
 
 use super::compare::{compare_json, markdown};
-use super::plan::{grasp_blocks, plan_views};
+use super::plan::{grasp_blocks, plan_views, posed};
 use super::render::CaptureArgs;
 use super::segment::{silhouettes, write_silhouettes};
 use super::write_json;
@@ -110,7 +110,12 @@ pub fn run(args: Args) -> Result<()> {
                 .with_context(|| format!("{name}: cannot write surface.ply"))?;
             write_json(
                 &case.join("grasp.json"),
-                &grasp_blocks(&plan, &hand, &grasp_opts),
+                &grasp_blocks(
+                    &plan,
+                    &hand,
+                    &grasp_opts,
+                    &plan.grip_forces(&grasp_opts.grip),
+                ),
             )?;
             std::fs::write(case.join("trajectory.csv"), plan.trajectory.to_csv())
                 .with_context(|| format!("{name}: cannot write trajectory.csv"))?;
@@ -138,14 +143,8 @@ pub fn run(args: Args) -> Result<()> {
             ));
         }
         // Table I (§VII-C): the local parallel grasp against the global serial optimum
-        let posed: Vec<_> = views
-            .frames
-            .iter()
-            .map(|f| f.spec.camera)
-            .zip(sils.clone())
-            .collect();
         let table = table_one(
-            &posed,
+            &posed(&views, sils.clone()),
             views.table_plane,
             &hand,
             &GraspOptions::with_fingers(fingers),

@@ -14,6 +14,7 @@ use super::segment::{silhouettes, ViewsArgs};
 use super::write_json;
 use crate::output::{NoResult, Staged};
 use anyhow::{Context, Result};
+use pvgrasp::camera::Camera;
 use pvgrasp::grasp::{plan_grasp, GraspError, GraspOptions, GraspPlan, Mode};
 use pvgrasp::grip::{GripError, GripForces, GripOptions};
 use pvgrasp::hand::Hand;
@@ -81,6 +82,16 @@ pub struct OutputArgs {
     pub print_config: bool,
 }
 
+/// Each frame's camera of `views` with its silhouette of `sils` (frame order).
+pub fn posed(views: &Views, sils: Vec<Silhouette>) -> Vec<(Camera, Silhouette)> {
+    views
+        .frames
+        .iter()
+        .map(|f| f.spec.camera)
+        .zip(sils)
+        .collect()
+}
+
 /// Reconstructs the object of `views` from their silhouettes `sils` (frame order) and plans
 /// `hand`'s grasp.
 pub fn plan_views(
@@ -89,13 +100,7 @@ pub fn plan_views(
     hand: &Hand,
     opts: &GraspOptions,
 ) -> Result<GraspPlan> {
-    let posed: Vec<_> = views
-        .frames
-        .iter()
-        .map(|f| f.spec.camera)
-        .zip(sils)
-        .collect();
-    plan_grasp(&posed, views.table_plane, hand, opts).map_err(|e| {
+    plan_grasp(&posed(views, sils), views.table_plane, hand, opts).map_err(|e| {
         let message = format!("{}: {e}", views.source.display());
         match e {
             GraspError::Cancelled => anyhow::Error::new(crate::output::Cancelled),
@@ -134,8 +139,13 @@ fn grip_block(grip: &Result<GripForces, GripError>, opts: &GripOptions) -> Value
 
 /// grasp.json's `version`, `mode`, `object`, `contacts`, `quality`, `forces`, `grip`, `hand`, `reconstruction`,
 /// `planner`, `trajectory` and `motion` entries.
-pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value {
-    let grip = plan.grip_forces(&opts.grip);
+/// `grip` is the plan's `GraspPlan::grip_forces` with `opts.grip`.
+pub fn grasp_blocks(
+    plan: &GraspPlan,
+    hand: &Hand,
+    opts: &GraspOptions,
+    grip: &Result<GripForces, GripError>,
+) -> Value {
     let rec = &plan.reconstruction;
     let g = &plan.grasp;
     let v = |p: &pvgrasp::Vec3| json!([p.x, p.y, p.z]);
@@ -171,7 +181,7 @@ pub fn grasp_blocks(plan: &GraspPlan, hand: &Hand, opts: &GraspOptions) -> Value
         "contacts": contacts,
         "quality": quality_block(plan, &opts.quality),
         "forces": grip.as_ref().ok().map(|f| f.forces.iter().map(v).collect::<Vec<_>>()),
-        "grip": grip_block(&grip, &opts.grip),
+        "grip": grip_block(grip, &opts.grip),
         "hand": {
             "name": hand.name,
             "palm_pose": {"position": v(&palm.translation.vector), "rotation_xyzw": [r.i, r.j, r.k, r.w]},
@@ -239,12 +249,17 @@ pub fn run(args: Args) -> Result<()> {
         outputs: &p.outputs,
         warn: true,
     };
-    let (summary, _) =
-        planned.write(&views, staged.path(), (load_ms, t0), &mut |_, _, _| Ok(()))?;
+    let (summary, _) = planned.write(&views, staged.path(), (load_ms, t0), &mut |_, _, _, _| {
+        Ok(())
+    })?;
     staged.commit()?;
     crate::output::status(format_args!("{summary} into {}", out.display()));
     Ok(())
 }
+
+/// Adds entries to grasp.json given the plan, its options and its grip forces (when it has any).
+pub type MoreEntries<'m> =
+    dyn FnMut(&GraspPlan, &GraspOptions, Option<&GripForces>, &mut Value) -> Result<()> + 'm;
 
 /// What `plan` and `run` plan with and write.
 pub struct Planned<'a> {
@@ -258,14 +273,15 @@ pub struct Planned<'a> {
 
 impl Planned<'_> {
     /// Plans on `views` (loaded in `load_ms`, from `t0`) and writes every output into `dir`
-    /// (see the module documentation), `more` adding its entries to grasp.json first; returns
-    /// a one-line summary and grasp.json.
+    /// (see the module documentation), `more` adding its entries to grasp.json first (given
+    /// the plan, its options and its grip forces, when it has any); returns a one-line summary
+    /// and grasp.json.
     pub fn write(
         &self,
         views: &Views,
         dir: &Path,
         (load_ms, t0): (f64, Instant),
-        more: &mut dyn FnMut(&GraspPlan, &GraspOptions, &mut Value) -> Result<()>,
+        more: &mut MoreEntries,
     ) -> Result<(String, Value)> {
         let (hand, outputs) = (self.hand, self.outputs);
         let mut opts = self.planning.options(hand, self.config)?;
@@ -300,7 +316,8 @@ impl Planned<'_> {
         if outputs.dump_stages {
             dump_stages(&plan, dir)?;
         }
-        let mut grasp = grasp_blocks(&plan, hand, &opts);
+        let grip = plan.grip_forces(&opts.grip);
+        let mut grasp = grasp_blocks(&plan, hand, &opts, &grip);
         let mut warnings = warnings;
         if grasp["grip"]["holds"] == json!(false) {
             let w = format!(
@@ -336,7 +353,7 @@ impl Planned<'_> {
             });
         }
         grasp["warnings"] = json!(warnings);
-        more(&plan, &opts, &mut grasp)?;
+        more(&plan, &opts, grip.as_ref().ok(), &mut grasp)?;
         write_json(&dir.join("grasp.json"), &grasp)?;
         let summary = format!(
         "reconstructed {} points in {} steps; {} fingers planned in {} steps ({}), {:.1} s of motion,",

@@ -12,6 +12,7 @@ use crate::output::Staged;
 use anyhow::{Context, Result};
 use pvgrasp::capture::{capture, CaptureOptions};
 use pvgrasp::grasp::{GraspOptions, GraspPlan};
+use pvgrasp::grip::GripForces;
 use pvgrasp::hand::Hand;
 use pvgrasp::mesh::Mesh;
 use pvgrasp::views::{self, LoadOptions};
@@ -67,19 +68,21 @@ pub struct SimArgs {
 const FALLBACK_GRIP_FORCE: f64 = 1.0;
 
 impl SimArgs {
-    /// Simulates `plan` on `mesh` and returns grasp.json's `simulation` block.
+    /// Simulates `plan` on `mesh`, pressing with the set-points of `grip` (its grip forces,
+    /// when it has any), and returns grasp.json's `simulation` block.
     pub fn simulate(
         &self,
         mesh: &Mesh,
         plan: &GraspPlan,
         hand: &Hand,
         opts: &GraspOptions,
+        grip: Option<&GripForces>,
     ) -> Result<Value> {
         let n = plan.grasp.contacts.len();
-        let (set_points, source) = match (self.grip_force, plan.grip_forces(&opts.grip)) {
+        let (set_points, source) = match (self.grip_force, grip) {
             (Some(f), _) => (vec![f; n], "fixed"),
-            (None, Ok(g)) => (g.set_points, "grip"),
-            (None, Err(_)) => (vec![FALLBACK_GRIP_FORCE; n], "fallback"),
+            (None, Some(g)) => (g.set_points.clone(), "grip"),
+            (None, None) => (vec![FALLBACK_GRIP_FORCE; n], "fallback"),
         };
         let sim = SimOptions {
             mass: opts.grip.mass,
@@ -130,14 +133,18 @@ impl ObjectRun<'_> {
         )?;
         let load_ms = t0.elapsed().as_secs_f64() * 1e3;
         let hand = self.planned.hand;
-        self.planned
-            .write(&views, dir, (load_ms, t0), &mut |plan, opts, grasp| {
+        self.planned.write(
+            &views,
+            dir,
+            (load_ms, t0),
+            &mut |plan, opts, grip, grasp| {
                 if let Some(sim) = self.simulation.filter(|s| s.simulate) {
-                    grasp["simulation"] = sim.simulate(self.mesh, plan, hand, opts)?;
+                    grasp["simulation"] = sim.simulate(self.mesh, plan, hand, opts, grip)?;
                 }
                 also(plan, grasp);
                 Ok(())
-            })
+            },
+        )
     }
 }
 

@@ -173,9 +173,7 @@ impl GraspPlan {
             opts,
         )
     }
-}
 
-impl GraspPlan {
     /// The grip forces of the final grasp (§VI; `grip` module): about the centre of mass of the
     /// final surface, with its largest radius as the object's size.
     pub fn grip_forces(&self, opts: &GripOptions) -> Result<GripForces, GripError> {
