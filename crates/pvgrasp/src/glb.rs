@@ -78,7 +78,7 @@ pub fn plan_scene(plan: &GraspPlan, hand: &Hand) -> Vec<SceneItem> {
     )];
     let g = &plan.grasp;
     let t = &plan.trajectory;
-    let closed = t.samples.last();
+    let fingers = closed_fingers(plan, hand);
     for (i, &f) in plan.hand_preshape.fingers.iter().enumerate() {
         let name = &hand.fingers[f].name;
         let r = hand.fingertip_radius * 0.4;
@@ -93,30 +93,40 @@ pub fn plan_scene(plan: &GraspPlan, hand: &Hand) -> Vec<SceneItem> {
         });
         let path: Vec<Vec3> = t.samples.iter().map(|s| s.points[i]).collect();
         items.push(SceneItem::polyline(&format!("path {name}"), &path, PATH));
-        if let Some(s) = closed {
-            let parts: Vec<Mesh> = capsules(hand, f, &s.joints[i])
-                .iter()
-                .map(|c| {
-                    let (a, b) = (
-                        s.palm * nalgebra::Point3::from(c.a),
-                        s.palm * nalgebra::Point3::from(c.b),
-                    );
-                    let axis = b - a;
-                    let turn = Unit::try_new(axis, 1e-9)
-                        .and_then(|u| Rotation3::rotation_between(&Vec3::z(), &u))
-                        .unwrap_or_else(Rotation3::identity);
-                    let semi = Vec3::new(c.radius, c.radius, 0.5 * axis.norm() + c.radius);
-                    ellipsoid_at((a.coords + b.coords) * 0.5, semi, turn, 12)
-                })
-                .collect();
-            items.push(SceneItem::mesh(
-                &format!("finger {name}"),
-                &Mesh::union(parts),
-                FINGER,
-            ));
+        if let Some(mesh) = fingers.get(i) {
+            items.push(SceneItem::mesh(&format!("finger {name}"), mesh, FINGER));
         }
     }
     items
+}
+
+/// Each grasping finger of `plan`'s closed hand (the trajectory's last sample) as one mesh of
+/// its links and fingertip, ellipsoids round the hand's collision capsules (m, world frame), in
+/// contact order; none when the trajectory is empty.
+pub fn closed_fingers(plan: &GraspPlan, hand: &Hand) -> Vec<Mesh> {
+    let Some(s) = plan.trajectory.samples.last() else {
+        return Vec::new();
+    };
+    plan.hand_preshape
+        .fingers
+        .iter()
+        .enumerate()
+        .map(|(i, &f)| {
+            let parts = capsules(hand, f, &s.joints[i]).into_iter().map(|c| {
+                let (a, b) = (
+                    s.palm * nalgebra::Point3::from(c.a),
+                    s.palm * nalgebra::Point3::from(c.b),
+                );
+                let axis = b - a;
+                let turn = Unit::try_new(axis, 1e-9)
+                    .and_then(|u| Rotation3::rotation_between(&Vec3::z(), &u))
+                    .unwrap_or_else(Rotation3::identity);
+                let semi = Vec3::new(c.radius, c.radius, 0.5 * axis.norm() + c.radius);
+                ellipsoid_at((a.coords + b.coords) * 0.5, semi, turn, 12)
+            });
+            Mesh::union(parts.collect::<Vec<_>>())
+        })
+        .collect()
 }
 
 /// The items as a binary glTF file (see the module documentation).

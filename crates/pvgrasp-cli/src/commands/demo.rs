@@ -4,11 +4,11 @@
 //! on rendered views, the silhouettes segmented from the images alone (against the exact
 //! masks), then, with k_cm = 1 and k_cm = 0, the reconstruction and the grasp in parallel mode
 //! and in serial mode, with their timings; each case's grasp.json, surface.ply and
-//! trajectory.csv under the output folder; then Table I (§VII-C) for each object, also written
+//! trajectory.csv (and with `--report` its report.html) under the output folder; then Table I (§VII-C) for each object, also written
 //! as its compare.json and compare.md.
 
 use super::compare::{compare_json, markdown};
-use super::plan::{grasp_blocks, plan_views, posed};
+use super::plan::{grasp_blocks, plan_views, posed, stage_times};
 use super::render::CaptureArgs;
 use super::segment::{silhouettes, write_silhouettes};
 use super::write_json;
@@ -31,6 +31,9 @@ pub struct Args {
     /// Output folder (one sub-folder per object).
     #[arg(long, default_value = "pvgrasp-demo")]
     pub out: PathBuf,
+    /// Also write each case's report.html (Figs. 10 and 11, plots, quality, timings).
+    #[arg(long)]
+    pub report: bool,
 }
 
 #[derive(Parser)]
@@ -89,6 +92,9 @@ pub fn run(args: Args) -> Result<()> {
         for k_cm in [1.0, 0.0] {
             let mut grasp_opts = GraspOptions::with_fingers(fingers);
             grasp_opts.planner.gains.k_cm = k_cm;
+            if args.report {
+                grasp_opts.keep_snapshots = super::report::SNAPSHOT_EVERY;
+            }
             let serial = plan_views(
                 &views,
                 sils.clone(),
@@ -108,15 +114,24 @@ pub fn run(args: Args) -> Result<()> {
             (volume, steps) = (rec.volume, rec.outcome.steps);
             write_ply(&rec.surface, &case.join("surface.ply"))
                 .with_context(|| format!("{name}: cannot write surface.ply"))?;
-            write_json(
-                &case.join("grasp.json"),
-                &grasp_blocks(
+            let grip = plan.grip_forces(&grasp_opts.grip);
+            let mut grasp = grasp_blocks(&plan, &hand, &grasp_opts, &grip);
+            grasp["timing_ms"] = stage_times(&plan.times);
+            grasp["timing_ms"]["silhouettes"] = seg_ms.into();
+            grasp["warnings"] = serde_json::json!([]);
+            write_json(&case.join("grasp.json"), &grasp)?;
+            if args.report {
+                super::report::write(
+                    &case,
+                    format!("{name}, {fingers} fingers, k_cm = {k_cm}"),
                     &plan,
                     &hand,
                     &grasp_opts,
-                    &plan.grip_forces(&grasp_opts.grip),
-                ),
-            )?;
+                    (&views, &sils),
+                    grip.as_ref().ok(),
+                    &grasp,
+                )?;
+            }
             std::fs::write(case.join("trajectory.csv"), plan.trajectory.to_csv())
                 .with_context(|| format!("{name}: cannot write trajectory.csv"))?;
             let g = &plan.grasp;

@@ -211,6 +211,7 @@ fn evaluate(
             capture,
             use_masks: false,
             planned: Planned {
+                name: folder.clone(),
                 hand,
                 planning: &pipeline.planning,
                 config,

@@ -9,6 +9,9 @@ pub mod options;
 pub mod plan;
 pub mod quality;
 pub mod render;
+pub mod report;
+#[cfg(feature = "rerun")]
+pub mod rerun_log;
 pub mod run;
 pub mod segment;
 

@@ -5,7 +5,8 @@
 //! fingertip paths and the closed hand, for any 3-D viewer: `pvgrasp::glb`) and `grasp.json` (the `object`, `contacts`, `hand`,
 //! `reconstruction`, `planner`, `timing_ms` and `trajectory` entries of INTERFACE.md, and
 //! `motion`, `parallel` and `warnings`); with `--dump-stages` also `stages/` (the preshapes,
-//! every `--dump-every`-th membrane snapshot as PLY, the planner's grasp sequence).
+//! every `--dump-every`-th membrane snapshot as PLY, the planner's grasp sequence); with
+//! `--report` also `report.html` (`pvgrasp::report`).
 
 use super::config::Config;
 use super::hand::HandArgs;
@@ -80,6 +81,26 @@ pub struct OutputArgs {
     /// Print the effective configuration (defaults, --config, flags) as TOML and stop.
     #[arg(long)]
     pub print_config: bool,
+    /// Also write report.html: the views, the preshape, the membrane's steps (Fig. 10), the
+    /// fingers' paths (Fig. 11), convergence plots, quality, grip forces and timings.
+    #[arg(long)]
+    pub report: bool,
+    /// Also write the whole evolution (membrane snapshots, the planner's grasps and forces,
+    /// the fingertips' motion) to this Rerun recording.
+    #[cfg(feature = "rerun")]
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<PathBuf>,
+}
+
+impl OutputArgs {
+    /// Whether anything written needs the membrane's snapshots besides `--dump-stages`.
+    fn shows_the_membrane(&self) -> bool {
+        #[cfg(feature = "rerun")]
+        if self.rerun.is_some() {
+            return true;
+        }
+        self.report
+    }
 }
 
 /// Each frame's camera of `views` with its silhouette of `sils` (frame order).
@@ -243,6 +264,7 @@ pub fn run(args: Args) -> Result<()> {
     let out = p.outputs.out.as_ref().expect("clap requires --out");
     let staged = Staged::new(out)?;
     let planned = Planned {
+        name: super::report::object_name(&views),
         hand: &hand,
         planning: &p.planning,
         config: &config,
@@ -263,6 +285,8 @@ pub type MoreEntries<'m> =
 
 /// What `plan` and `run` plan with and write.
 pub struct Planned<'a> {
+    /// The object's name (the report's heading).
+    pub name: String,
     pub hand: &'a Hand,
     pub planning: &'a PlanningArgs,
     pub config: &'a Config,
@@ -287,6 +311,8 @@ impl Planned<'_> {
         let mut opts = self.planning.options(hand, self.config)?;
         if outputs.dump_stages {
             opts.keep_snapshots = outputs.dump_every as usize;
+        } else if outputs.shows_the_membrane() {
+            opts.keep_snapshots = super::report::SNAPSHOT_EVERY;
         }
         opts.cancel = Some(crate::output::cancel_flag());
         let t1 = Instant::now();
@@ -298,6 +324,7 @@ impl Planned<'_> {
                 eprintln!("warning: {w}");
             }
         }
+        let kept = outputs.report.then(|| sils.clone());
         let plan = plan_views(views, sils, hand, &opts)?;
         let t2 = Instant::now();
         let rec = &plan.reconstruction;
@@ -330,20 +357,12 @@ impl Planned<'_> {
             warnings.push(w);
         }
         let t = &plan.times;
-        grasp["timing_ms"] = json!({
-            "load": load_ms,
-            "silhouettes": silhouettes_ms,
-            "preshape": t.preshape,
-            "visual_hull": t.hull,
-            "membrane": t.membrane,
-            "reconstruction": t.hull + t.membrane,
-            "hand_preshape": t.hand_preshape,
-            "planning": t.planning,
-            "trajectory": t.trajectory,
-            "pipeline_wall": t.wall,
-            "write": t2.elapsed().as_secs_f64() * 1e3,
-            "total": t0.elapsed().as_secs_f64() * 1e3,
-        });
+        let mut timing = stage_times(t);
+        timing["load"] = json!(load_ms);
+        timing["silhouettes"] = json!(silhouettes_ms);
+        timing["write"] = json!(t2.elapsed().as_secs_f64() * 1e3);
+        timing["total"] = json!(t0.elapsed().as_secs_f64() * 1e3);
+        grasp["timing_ms"] = timing;
         if plan.mode == Mode::Parallel {
             grasp["parallel"] = json!({
                 "wall_ms": t.wall,
@@ -355,6 +374,22 @@ impl Planned<'_> {
         grasp["warnings"] = json!(warnings);
         more(&plan, &opts, grip.as_ref().ok(), &mut grasp)?;
         write_json(&dir.join("grasp.json"), &grasp)?;
+        if let Some(sils) = &kept {
+            super::report::write(
+                dir,
+                self.name.clone(),
+                &plan,
+                hand,
+                &opts,
+                (views, sils),
+                grip.as_ref().ok(),
+                &grasp,
+            )?;
+        }
+        #[cfg(feature = "rerun")]
+        if let Some(path) = &outputs.rerun {
+            super::rerun_log::write(path, &plan, grip.as_ref().ok())?;
+        }
         let summary = format!(
         "reconstructed {} points in {} steps; {} fingers planned in {} steps ({}), {:.1} s of motion,",
         rec.membrane.len(),
@@ -366,6 +401,21 @@ impl Planned<'_> {
     );
         Ok((summary, grasp))
     }
+}
+
+/// grasp.json's `timing_ms` entries of the pipeline's stages (ms; `Planned::write` adds
+/// `load`, `silhouettes`, `write` and `total`).
+pub fn stage_times(t: &pvgrasp::grasp::StageTimes) -> Value {
+    json!({
+        "preshape": t.preshape,
+        "visual_hull": t.hull,
+        "membrane": t.membrane,
+        "reconstruction": t.hull + t.membrane,
+        "hand_preshape": t.hand_preshape,
+        "planning": t.planning,
+        "trajectory": t.trajectory,
+        "pipeline_wall": t.wall,
+    })
 }
 
 /// Warnings for silhouettes with holes: the object is likely not genus 0.

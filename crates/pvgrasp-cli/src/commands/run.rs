@@ -181,6 +181,7 @@ pub fn run(args: Args) -> Result<()> {
         capture: &opts,
         use_masks: args.use_masks,
         planned: Planned {
+            name: name.clone(),
             hand: &hand,
             planning: &p.planning,
             config: &config,

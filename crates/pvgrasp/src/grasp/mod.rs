@@ -66,8 +66,8 @@ pub struct GraspOptions {
     pub fingers: Vec<usize>,
     /// Snapshots the parallel mode's buffer holds (at least 1).
     pub buffer: usize,
-    /// Keep every this many-th membrane snapshot (and the last) in the plan, for inspection;
-    /// 0 keeps none.
+    /// Keep every this many-th membrane snapshot (from step 0, the ellipsoid, to the last) in
+    /// the plan, for inspection; 0 keeps none.
     pub keep_snapshots: usize,
     /// When set (from any thread), every stage stops at its next step and the result is
     /// [`GraspError::Cancelled`].
@@ -283,7 +283,11 @@ struct Watch<'a> {
 }
 
 impl Observer for Watch<'_> {
-    fn start(&mut self, _: &Preshape, _: &Membrane) {}
+    fn start(&mut self, _: &Preshape, membrane: &Membrane) {
+        if self.opts.keeps(0) {
+            self.snapshots.push(membrane.snapshot());
+        }
+    }
 
     fn step(&mut self, membrane: &Membrane) -> bool {
         if self.opts.keeps(membrane.steps()) {

@@ -104,6 +104,9 @@ fn run_planner(
         sent = planner.history().len();
     };
     let mut kept = Vec::new();
+    if opts.keeps(0) {
+        kept.push(first.clone());
+    }
     let mut last = first;
     for message in rx.iter() {
         if opts.cancelled() {

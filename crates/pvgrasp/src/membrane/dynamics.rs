@@ -15,6 +15,7 @@ impl Membrane {
             Integrator::Relaxation => self.relaxation_sweep(hull),
         };
         self.step += 1;
+        self.speeds.push(speed);
         speed
     }
 

@@ -159,6 +159,8 @@ pub struct Membrane {
     step: usize,
     /// Per point, the hull view that last rejected it (the hull's query hint).
     hints: Vec<usize>,
+    /// The largest point speed of every step so far (m/s), for the convergence plot.
+    speeds: Vec<f64>,
 }
 
 /// How an evolution ended.
@@ -193,6 +195,7 @@ impl Membrane {
             grid: Arc::new(grid),
             positions,
             step: 0,
+            speeds: Vec::new(),
         }
     }
 
@@ -229,6 +232,12 @@ impl Membrane {
     /// The steps taken.
     pub fn steps(&self) -> usize {
         self.step
+    }
+
+    /// The largest speed of a moving point at every step so far, in step order (m/s; step k
+    /// ends at time (k + 1) dt).
+    pub fn speeds(&self) -> &[f64] {
+        &self.speeds
     }
 
     /// Outward unit normals: the area-weighted normals of the grid's triangles at each point.
