@@ -47,6 +47,7 @@ mod forces;
 mod reach;
 mod surface;
 use reach::hold_back;
+pub use reach::palm_turned_to;
 pub use surface::{Closest, SurfaceQuery};
 mod refine;
 pub use refine::Pin;
@@ -579,37 +580,6 @@ impl<'h> Planner<'h> {
     pub fn final_grasp(&self) -> Option<&Grasp> {
         self.history.last()
     }
-}
-
-/// The palm's rotation `rotation` turned about the unit `approach` axis by the circular mean of
-/// the angles, about that axis, from each finger's base (of `fingers`, in contact order) to its
-/// contact in `contacts` (m, seen from the contacts' centroid): how the palm turns with the
-/// contacts (§V: the palm follows the grasp). `rotation` itself when no base or contact is off
-/// the axis.
-pub fn palm_turned_to(
-    hand: &Hand,
-    fingers: &[usize],
-    rotation: &UnitQuaternion<f64>,
-    approach: &Vec3,
-    contacts: &[Vec3],
-) -> UnitQuaternion<f64> {
-    let centroid = contacts.iter().sum::<Vec3>() / contacts.len() as f64;
-    let flat = |v: Vec3| v - approach * v.dot(approach);
-    let (mut sx, mut sy) = (0.0, 0.0);
-    for (c, &f) in contacts.iter().zip(fingers) {
-        let base = rotation * hand.fingers[f].chain.joints[0].origin.translation.vector;
-        let (b, r) = (flat(base), flat(c - centroid));
-        if b.norm() > 1e-9 && r.norm() > 1e-9 {
-            let turn = angle_about(&b, &r, approach);
-            sx += turn.cos();
-            sy += turn.sin();
-        }
-    }
-    if sx == 0.0 && sy == 0.0 {
-        return *rotation;
-    }
-    UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(*approach), sy.atan2(sx))
-        * rotation
 }
 
 /// Whether the contacts `points` go once round c_m, in their order, about the normal of their

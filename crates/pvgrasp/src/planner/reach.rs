@@ -2,8 +2,8 @@
 //! fingertip targets, the IK of every grasping finger, whether a contact may move, and what of
 //! a contact's force the finger's limits hold back (see the planner module).
 
-use super::{Grasp, Planner, IK_TOLERANCE};
-use crate::hand::IkOptions;
+use super::{angle_about, Grasp, Planner, IK_TOLERANCE};
+use crate::hand::{Hand, IkOptions};
 use crate::membrane::Snapshot;
 use crate::Vec3;
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion};
@@ -169,4 +169,35 @@ pub(super) fn hold_back(free: &mut Vec3, toward: &Vec3, normal: &Vec3, share: f6
             *free -= u * (c * share);
         }
     }
+}
+
+/// The palm's rotation `rotation` turned about the unit `approach` axis by the circular mean of
+/// the angles, about that axis, from each finger's base (of `fingers`, in contact order) to its
+/// contact in `contacts` (m, seen from the contacts' centroid): how the palm turns with the
+/// contacts (§V: the palm follows the grasp). `rotation` itself when no base or contact is off
+/// the axis.
+pub fn palm_turned_to(
+    hand: &Hand,
+    fingers: &[usize],
+    rotation: &UnitQuaternion<f64>,
+    approach: &Vec3,
+    contacts: &[Vec3],
+) -> UnitQuaternion<f64> {
+    let centroid = contacts.iter().sum::<Vec3>() / contacts.len() as f64;
+    let flat = |v: Vec3| v - approach * v.dot(approach);
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for (c, &f) in contacts.iter().zip(fingers) {
+        let base = rotation * hand.fingers[f].chain.joints[0].origin.translation.vector;
+        let (b, r) = (flat(base), flat(c - centroid));
+        if b.norm() > 1e-9 && r.norm() > 1e-9 {
+            let turn = angle_about(&b, &r, approach);
+            sx += turn.cos();
+            sy += turn.sin();
+        }
+    }
+    if sx == 0.0 && sy == 0.0 {
+        return *rotation;
+    }
+    UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(*approach), sy.atan2(sx))
+        * rotation
 }
