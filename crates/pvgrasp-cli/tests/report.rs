@@ -250,6 +250,17 @@ fn demo_reports_render_in_headless_chromium_with_every_image_loaded_and_not_blan
         stdout.contains("Table I") || stdout.contains("| object |"),
         "{stdout}"
     );
+    // the index links to the four cases' reports
+    let index = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let links: Vec<&str> = index
+        .split("href=\"")
+        .skip(1)
+        .map(|r| &r[..r.find('"').unwrap()])
+        .collect();
+    assert_eq!(links.len(), 4, "{index}");
+    for l in &links {
+        assert!(out.join(l).is_file(), "{l}");
+    }
     let shots = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report-screenshots");
     std::fs::create_dir_all(&shots).unwrap();
     for object in ["teddy", "bottle"] {
@@ -334,8 +345,25 @@ fn rerun_recording_holds_the_evolution() {
     assert_eq!(code, 0, "{err}");
     let bytes = std::fs::read(&rrd).unwrap();
     assert_eq!(&bytes[..4], b"RRF2", "not a Rerun recording");
-    // the membrane's snapshots (39 × 39 grid, kept every 5 steps) make it far larger than
-    // a recording of the final grasp alone
-    assert!(bytes.len() > 200_000, "{} bytes", bytes.len());
+    // every entity of the recording (the schema names them in plain text)
+    let has = |name: &str| bytes.windows(name.len()).any(|w| w == name.as_bytes());
+    for entity in [
+        "world/membrane",
+        "world/membrane_center_of_mass",
+        "plots/membrane_max_speed",
+        "world/planner/contacts",
+        "world/planner/forces",
+        "plots/planner_max_tangential",
+        "world/fingertips",
+        "world/surface",
+        "world/paths/approach",
+        "world/paths/closing",
+        "world/contacts",
+        "world/grip_forces",
+        "membrane_step",
+        "planner_step",
+    ] {
+        assert!(has(entity), "{entity} is not in the recording");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

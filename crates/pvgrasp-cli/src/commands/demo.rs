@@ -181,6 +181,23 @@ pub fn run(args: Args) -> Result<()> {
             volume / true_volume,
         ));
     }
+    if args.report {
+        super::report::write_index(
+            staged.path(),
+            "pvgrasp demo: the paper's experiments (§VII-B)",
+            &[("teddy", 3), ("bottle", 4)]
+                .iter()
+                .flat_map(|(name, fingers)| {
+                    ["1", "0"].map(|k| {
+                        (
+                            format!("{name}/k_cm-{k}/report.html"),
+                            format!("{name}, {fingers} fingers, k_cm = {k}"),
+                        )
+                    })
+                })
+                .collect::<Vec<_>>(),
+        )?;
+    }
     staged.commit()?;
     println!("| object | P (m) | r (m) | render (s) | segment (ms) | IoU min | IoU mean | membrane steps | volume / true |");
     println!("|---|---|---|---|---|---|---|---|---|");

@@ -97,3 +97,21 @@ pub fn write(
     let path = dir.join("report.html");
     std::fs::write(&path, report.html).with_context(|| format!("{}: cannot write", path.display()))
 }
+
+/// Writes `dir`/report.html: a page titled `title` linking to each of `reports` (path relative
+/// to `dir`, and label).
+pub fn write_index(dir: &Path, title: &str, reports: &[(String, String)]) -> Result<()> {
+    let esc = pvgrasp::report::escape;
+    let items: String = reports
+        .iter()
+        .map(|(href, label)| format!("<li><a href=\"{}\">{}</a></li>\n", esc(href), esc(label)))
+        .collect();
+    let html = format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{t}</title></head>\
+         <body style=\"font-family:sans-serif;margin:2em\">\n<h1>{t}</h1>\n<ul>\n{items}</ul>\n\
+         </body></html>\n",
+        t = esc(title)
+    );
+    let path = dir.join("report.html");
+    std::fs::write(&path, html).with_context(|| format!("{}: cannot write", path.display()))
+}

@@ -31,7 +31,7 @@ fn p(v: &Vec3) -> [f32; 3] {
 fn mesh(vertices: &[Vec3], triangles: &[[u32; 3]], color: Color) -> Mesh3D {
     Mesh3D::new(vertices.iter().map(p))
         .with_triangle_indices(triangles.iter().copied())
-        .with_albedo_factor(color)
+        .with_albedo_factor(color.0)
 }
 
 /// Writes `plan`'s recording (see the module documentation) to `path`.

@@ -6,8 +6,8 @@
 //! (§III), the preshape ellipsoid (§III-B), the membrane at several steps (Fig. 10), the
 //! fingers' paths and the final grasp from three viewpoints (Fig. 11), the convergence plots
 //! (the membrane's largest point speed against time with its rest speed, and the planner's
-//! largest ‖f'_i‖ against its steps with ε_f), the quality measures (§VII-C), the grip forces
-//! (§VI) and the timings.
+//! largest ‖f'_i‖ over its grasps, the trajectories' via points, with ε_f), the quality
+//! measures (§VII-C), the grip forces (§VI) and the timings.
 
 pub mod plots;
 
@@ -184,7 +184,8 @@ fn convergence_plots(input: &ReportInput) -> Vec<Picture> {
         points: plan
             .history
             .iter()
-            .map(|g| (g.iteration as f64, g.max_tangential))
+            .enumerate()
+            .map(|(k, g)| (k as f64, g.max_tangential))
             .collect(),
     };
     let mut out = Vec::new();
@@ -211,7 +212,7 @@ fn convergence_plots(input: &ReportInput) -> Vec<Picture> {
     let eps_label = format!("ε_f = {eps} N");
     if let Some(svg) = log_plot(
         "Planner: largest tangential force",
-        ("planner step", 0),
+        ("planner grasp (via point)", 0),
         "force (N)",
         &planner,
         &Threshold {
@@ -221,7 +222,9 @@ fn convergence_plots(input: &ReportInput) -> Vec<Picture> {
     ) {
         out.push(Picture::svg(
             format!(
-                "the planner's largest ‖f'_i‖ over its {} steps ({})",
+                "the planner's largest ‖f'_i‖ over its {} grasps: {} steps as the surface \
+                 forms, then the refinement on the surface at rest ({})",
+                plan.history.len(),
                 plan.iterations,
                 plan.termination.name()
             ),
