@@ -63,44 +63,60 @@ pub fn viewpoints() -> [Viewpoint; 3] {
     ]
 }
 
-/// `image` with the outline of `sil` (magenta) and its bounding box (cyan), scaled to at
-/// most `max_width` pixels wide.
+/// `image` scaled to at most `max_width` pixels wide, with the outline of `sil` (magenta) and
+/// its bounding box (cyan) drawn one pixel wide at that scale.
 pub fn input_view(image: &RgbImage, sil: &Silhouette, max_width: u32) -> RgbImage {
-    let mut out = image.clone();
-    let (w, h) = out.dimensions();
-    let mask = &sil.mask;
+    let (w0, h0) = image.dimensions();
+    let (w, h) = if w0 > max_width {
+        (
+            max_width,
+            ((h0 as u64 * max_width as u64 / w0 as u64).max(1)) as u32,
+        )
+    } else {
+        (w0, h0)
+    };
+    let mut out = if (w, h) == (w0, h0) {
+        image.clone()
+    } else {
+        imageops::resize(image, w, h, imageops::FilterType::Triangle)
+    };
+    let mask = if (w, h) == (w0, h0) {
+        sil.mask.clone()
+    } else {
+        imageops::resize(&sil.mask, w, h, imageops::FilterType::Triangle)
+    };
     let object = |x: i64, y: i64| {
         x >= 0
             && y >= 0
             && x < w as i64
             && y < h as i64
-            && mask.get_pixel(x as u32, y as u32)[0] > 0
+            && mask.get_pixel(x as u32, y as u32)[0] >= 128
     };
-    let thick = (w / 320).max(1) as i64;
     for y in 0..h as i64 {
         for x in 0..w as i64 {
-            let edge =
-                object(x, y) && (-thick..=thick).any(|d| !object(x + d, y) || !object(x, y + d));
+            let edge = object(x, y)
+                && [(-1, 0), (1, 0), (0, -1), (0, 1)]
+                    .iter()
+                    .any(|(dx, dy)| !object(x + dx, y + dy));
             if edge {
                 out.put_pixel(x as u32, y as u32, Rgb([235, 20, 200]));
             }
         }
     }
-    let b = sil.bbox;
-    let (u1, v1) = (b.umax.min(w - 1), b.vmax.min(h - 1));
-    for t in 0..thick as u32 {
-        for u in b.umin..=u1 {
-            out.put_pixel(u, b.vmin.saturating_add(t).min(h - 1), Rgb([0, 200, 230]));
-            out.put_pixel(u, v1.saturating_sub(t), Rgb([0, 200, 230]));
-        }
-        for v in b.vmin..=v1 {
-            out.put_pixel(b.umin.saturating_add(t).min(w - 1), v, Rgb([0, 200, 230]));
-            out.put_pixel(u1.saturating_sub(t), v, Rgb([0, 200, 230]));
-        }
+    // the box's continuous edges [umin, umax + 1) scaled, drawn on the pixels inside them
+    let [u0, v0, u1, v1] = sil.bbox.continuous();
+    let (sx, sy) = (w as f64 / w0 as f64, h as f64 / h0 as f64);
+    let px = |u: f64, n: u32| (u.max(0.0) as u32).min(n - 1);
+    let (a, b) = (px(u0 * sx, w), px(u1 * sx - 1.0, w));
+    let (c, d) = (px(v0 * sy, h), px(v1 * sy - 1.0, h));
+    let cyan = Rgb([0, 200, 230]);
+    for u in a..=b.max(a) {
+        out.put_pixel(u, c, cyan);
+        out.put_pixel(u, d, cyan);
     }
-    if w > max_width {
-        let nh = (h as u64 * max_width as u64 / w as u64).max(1) as u32;
-        out = imageops::resize(&out, max_width, nh, imageops::FilterType::Triangle);
+    for v in c..=d.max(c) {
+        out.put_pixel(a, v, cyan);
+        out.put_pixel(b, v, cyan);
     }
     out
 }
