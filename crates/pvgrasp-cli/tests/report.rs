@@ -64,10 +64,14 @@ fn plan_report_is_self_contained_with_every_picture_showing_something() {
     let imgs = images(&html);
     // the views, the preshape, six membrane steps, three grasp views, two plots
     assert_eq!(imgs.len(), frames + 1 + 6 + 3 + 2, "{} images", imgs.len());
-    let (pngs, svgs): (Vec<_>, Vec<_>) = imgs.iter().partition(|(m, _)| m == "image/png");
+    let (pngs, svgs): (Vec<_>, Vec<_>) = imgs.iter().partition(|(m, _)| m != "image/svg+xml");
     assert_eq!(svgs.len(), 2);
+    let jpegs = pngs.iter().filter(|(m, _)| m == "image/jpeg").count();
+    assert_eq!(jpegs, frames, "the views as JPEG");
     for (_, bytes) in &pngs {
-        let img = image::load_from_memory(bytes).expect("a PNG").to_rgb8();
+        let img = image::load_from_memory(bytes)
+            .expect("a PNG or JPEG")
+            .to_rgb8();
         assert!(
             spread(&img) > 5.0,
             "a blank picture ({}x{})",

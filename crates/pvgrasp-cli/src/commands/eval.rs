@@ -16,8 +16,9 @@ use super::run::{ObjectArgs, ObjectRun, SimArgs};
 use super::write_json;
 use crate::output::Staged;
 use anyhow::{anyhow, bail, Context, Result};
+use pvgrasp::capture::{capture, Capture, CaptureOptions};
 use pvgrasp::fidelity::{distances_to_surface, Stats};
-use pvgrasp::mesh::{load_mesh, Solid};
+use pvgrasp::mesh::{load_mesh, Mesh, Solid};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -145,27 +146,25 @@ pub fn run(args: Args) -> Result<()> {
         simulate: true,
         ..simulation.clone()
     };
-    let rows: Vec<Value> = cases
+    // the cases in objects: each object is loaded and rendered once for all its cases
+    let mut groups: Vec<(&Entry, Vec<(usize, u8)>)> = Vec::new();
+    for &(index, entry, n) in &cases {
+        match groups.last_mut() {
+            Some((e, list)) if std::ptr::eq(*e, entry) => list.push((index, n)),
+            _ => groups.push((entry, vec![(index, n)])),
+        }
+    }
+    let ctx = Cases {
+        config: &config,
+        pipeline: p,
+        hand: &hand,
+        capture: &capture,
+        sim: &sim,
+        root: staged.path(),
+    };
+    let rows: Vec<Value> = groups
         .par_iter()
-        .map(|&(index, entry, n)| {
-            let mut config = config.clone();
-            if n > 0 {
-                config.fingers = Some((0..n).map(|k| k.to_string()).collect());
-            }
-            let row = evaluate(
-                entry,
-                index,
-                n,
-                &config,
-                p,
-                &hand,
-                &capture,
-                &sim,
-                staged.path(),
-            );
-            bar.inc(1);
-            row
-        })
+        .flat_map_iter(|(entry, list)| evaluate_object(entry, list, &ctx, &|| bar.inc(1)))
         .collect();
     bar.finish_and_clear();
     let eval = eval_json(rows, args.shard);
@@ -181,55 +180,103 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// One case's row (INTERFACE.md's eval.json), its outputs in `root`/NAME-FINGERS.
-#[allow(clippy::too_many_arguments)]
+/// What every case of an eval shares.
+struct Cases<'a> {
+    config: &'a super::config::Config,
+    pipeline: &'a PipelineArgs,
+    hand: &'a pvgrasp::hand::Hand,
+    capture: &'a CaptureOptions,
+    sim: &'a SimArgs,
+    /// The output folder: each case writes into `root`/NAME-FINGERS.
+    root: &'a Path,
+}
+
+/// An object loaded, measured and rendered once for all its cases.
+struct Prepared {
+    mesh: Mesh,
+    solid: Solid,
+    capture: Capture,
+}
+
+/// The rows of `entry`'s cases (index in the corpus's order, finger count), calling `done`
+/// after each.
+fn evaluate_object(
+    entry: &Entry,
+    cases: &[(usize, u8)],
+    ctx: &Cases,
+    done: &(dyn Fn() + Sync),
+) -> Vec<Value> {
+    let t0 = Instant::now();
+    let prepared = (|| -> Result<Prepared> {
+        let mesh = load_mesh(&entry.file)?;
+        let solid = Solid::new(&mesh).map_err(|e| anyhow!("{}: {e}", entry.file.display()))?;
+        let capture = capture(&mesh, ctx.capture).context("acquisition failed")?;
+        Ok(Prepared {
+            mesh,
+            solid,
+            capture,
+        })
+    })();
+    let shared_ms = t0.elapsed().as_secs_f64() * 1e3;
+    cases
+        .iter()
+        .map(|&(index, fingers)| {
+            let row = evaluate(entry, index, fingers, prepared.as_ref(), shared_ms, ctx);
+            done();
+            row
+        })
+        .collect()
+}
+
+/// One case's row (INTERFACE.md's eval.json), its outputs in `root`/NAME-FINGERS; the object
+/// was prepared (or failed to be) in `shared_ms`, which its total includes.
 fn evaluate(
     entry: &Entry,
     index: usize,
     fingers: u8,
-    config: &super::config::Config,
-    pipeline: &PipelineArgs,
-    hand: &pvgrasp::hand::Hand,
-    capture: &pvgrasp::capture::CaptureOptions,
-    sim: &SimArgs,
-    root: &Path,
+    prepared: Result<&Prepared, &anyhow::Error>,
+    shared_ms: f64,
+    ctx: &Cases,
 ) -> Value {
+    let mut config = ctx.config.clone();
+    if fingers > 0 {
+        config.fingers = Some((0..fingers).map(|k| k.to_string()).collect());
+    }
     let t0 = Instant::now();
     let folder = if fingers > 0 {
         format!("{}-{fingers}", entry.name)
     } else {
         entry.name.clone()
     };
-    let dir = root.join(&folder);
+    let dir = ctx.root.join(&folder);
     let mut reconstruction = json!(null);
     let result = (|| -> Result<Value> {
-        let mesh = load_mesh(&entry.file)?;
+        let object = prepared.map_err(|e| anyhow!("{e:#}"))?;
         std::fs::create_dir_all(&dir)
             .with_context(|| format!("{}: cannot create", dir.display()))?;
-        let object = ObjectRun {
-            mesh: &mesh,
-            capture,
+        let run = ObjectRun {
+            mesh: &object.mesh,
+            capture: ctx.capture,
             use_masks: false,
             planned: Planned {
                 name: folder.clone(),
-                hand,
-                planning: &pipeline.planning,
-                config,
-                outputs: &pipeline.outputs,
+                hand: ctx.hand,
+                planning: &ctx.pipeline.planning,
+                config: &config,
+                outputs: &ctx.pipeline.outputs,
                 warn: false,
             },
-            simulation: Some(sim),
+            simulation: Some(ctx.sim),
         };
-        let solid = Solid::new(&mesh).map_err(|e| anyhow!("{}: {e}", entry.file.display()))?;
-        let (_, grasp) = object.run(&dir, &mut |plan, _| {
-            let d = distances_to_surface(&solid, &plan.reconstruction.surface.vertices);
+        let (_, grasp) = run.run_on(&object.capture, &dir, &mut |plan, _| {
+            let d = distances_to_surface(&object.solid, &plan.reconstruction.surface.vertices);
             let s = Stats::of(d);
             reconstruction = json!({"mean_mm": s.mean * 1e3, "p95_mm": s.p95 * 1e3});
         })?;
         std::fs::remove_dir_all(dir.join("views")).ok();
         Ok(grasp)
     })();
-    let total_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let total_ms = shared_ms + t0.elapsed().as_secs_f64() * 1e3;
     let n = if fingers > 0 {
         json!(fingers)
     } else {

@@ -10,7 +10,7 @@ use super::plan::{PipelineArgs, Planned};
 use super::render::CaptureArgs;
 use crate::output::Staged;
 use anyhow::{Context, Result};
-use pvgrasp::capture::{capture, CaptureOptions};
+use pvgrasp::capture::{capture, Capture, CaptureOptions};
 use pvgrasp::grasp::{GraspOptions, GraspPlan};
 use pvgrasp::grip::GripForces;
 use pvgrasp::hand::Hand;
@@ -120,6 +120,17 @@ impl ObjectRun<'_> {
         also: &mut dyn FnMut(&GraspPlan, &mut Value),
     ) -> Result<(String, Value)> {
         let cap = capture(self.mesh, self.capture).context("acquisition failed")?;
+        self.run_on(&cap, dir, also)
+    }
+
+    /// As [`ObjectRun::run`], on views already rendered: `cap`, of this mesh with these
+    /// capture options.
+    pub fn run_on(
+        &self,
+        cap: &Capture,
+        dir: &Path,
+        also: &mut dyn FnMut(&GraspPlan, &mut Value),
+    ) -> Result<(String, Value)> {
         let views_dir = dir.join("views");
         cap.write(&views_dir)
             .with_context(|| format!("{}: cannot write the views", views_dir.display()))?;

@@ -1,8 +1,8 @@
 //! `report.html`: one planned grasp as a page a person can read, after the paper's figures.
 //!
 //! The page is self-contained: every picture is embedded as a `data:` URI (PNG for the 3-D
-//! pictures and the views, SVG for the plots), and it has no script and loads nothing from
-//! elsewhere. In order: a summary, the input views with their silhouettes' outlines and boxes
+//! pictures, JPEG for the input views, SVG for the plots), and it has no script and loads
+//! nothing from elsewhere. In order: a summary, the input views with their silhouettes' outlines and boxes
 //! (§III), the preshape ellipsoid (§III-B), the membrane at several steps (Fig. 10), the
 //! fingers' paths and the final grasp from three viewpoints (Fig. 11), the convergence plots
 //! (the membrane's largest point speed against time with its rest speed, and the planner's
@@ -66,6 +66,20 @@ impl Picture {
             caption,
             file,
             media: "image/png",
+            bytes,
+        }
+    }
+
+    /// A photograph-like picture (the input views) as JPEG, quality 85: a third of its PNG.
+    fn jpeg(caption: String, img: &RgbImage) -> Self {
+        let mut bytes = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 85)
+            .encode_image(img)
+            .expect("JPEG encoding into memory");
+        Self {
+            caption,
+            file: None,
+            media: "image/jpeg",
             bytes,
         }
     }
@@ -280,9 +294,8 @@ pub fn report(input: &ReportInput) -> Report {
         .enumerate()
         .map(|(k, (img, sil))| {
             let base = img.cloned().unwrap_or_else(|| mask_rgb(&sil.mask));
-            Picture::png(
+            Picture::jpeg(
                 format!("view {k}: {} object pixels", sil.area),
-                None,
                 &figures::input_view(&base, sil, 240),
             )
         })
