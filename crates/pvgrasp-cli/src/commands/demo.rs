@@ -59,6 +59,8 @@ pub fn run(args: Args) -> Result<()> {
     let mut views_rows = Vec::new();
     let mut grasp_rows = Vec::new();
     let mut tables = Vec::new();
+    // with --report: each case's report (path under the output folder) and title
+    let mut reports = Vec::new();
     for (name, fingers) in [("teddy", 3), ("bottle", 4)] {
         let mesh = builtin::by_name(name).expect("built-in");
         let dir = staged.path().join(name);
@@ -85,6 +87,7 @@ pub fn run(args: Args) -> Result<()> {
             .collect();
         let min = ious.iter().cloned().fold(1.0, f64::min);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
+        let posed = posed(&views, sils);
         let (true_volume, _) = measure::volume_centroid(&mesh, 400);
         let p = cap.acquisition.centre;
         let mut volume = 0.0;
@@ -92,12 +95,9 @@ pub fn run(args: Args) -> Result<()> {
         for k_cm in [1.0, 0.0] {
             let mut grasp_opts = GraspOptions::with_fingers(fingers);
             grasp_opts.planner.gains.k_cm = k_cm;
-            if args.report {
-                grasp_opts.keep_snapshots = super::report::SNAPSHOT_EVERY;
-            }
             let serial = plan_views(
                 &views,
-                sils.clone(),
+                &posed,
                 &hand,
                 &GraspOptions {
                     mode: Mode::Serial,
@@ -105,7 +105,11 @@ pub fn run(args: Args) -> Result<()> {
                 },
             )
             .with_context(|| format!("{name}: serial planning"))?;
-            let plan = plan_views(&views, sils.clone(), &hand, &grasp_opts)
+            // the report's snapshots for the parallel plan only: the serial one is timed
+            if args.report {
+                grasp_opts.keep_snapshots = super::report::SNAPSHOT_EVERY;
+            }
+            let plan = plan_views(&views, &posed, &hand, &grasp_opts)
                 .with_context(|| format!("{name}: reconstruction and planning"))?;
             let case = dir.join(format!("k_cm-{k_cm}"));
             std::fs::create_dir_all(&case)
@@ -121,13 +125,15 @@ pub fn run(args: Args) -> Result<()> {
             grasp["warnings"] = serde_json::json!([]);
             write_json(&case.join("grasp.json"), &grasp)?;
             if args.report {
+                let title = format!("{name}, {fingers} fingers, k_cm = {k_cm}");
+                reports.push((format!("{name}/k_cm-{k_cm}/report.html"), title.clone()));
                 super::report::write(
                     &case,
-                    format!("{name}, {fingers} fingers, k_cm = {k_cm}"),
+                    title,
                     &plan,
                     &hand,
                     &grasp_opts,
-                    (&views, &sils),
+                    (&views, &posed),
                     grip.as_ref().ok(),
                     &grasp,
                 )?;
@@ -159,7 +165,7 @@ pub fn run(args: Args) -> Result<()> {
         }
         // Table I (§VII-C): the local parallel grasp against the global serial optimum
         let table = table_one(
-            &posed(&views, sils.clone()),
+            &posed,
             views.table_plane,
             &hand,
             &GraspOptions::with_fingers(fingers),
@@ -185,17 +191,7 @@ pub fn run(args: Args) -> Result<()> {
         super::report::write_index(
             staged.path(),
             "pvgrasp demo: the paper's experiments (§VII-B)",
-            &[("teddy", 3), ("bottle", 4)]
-                .iter()
-                .flat_map(|(name, fingers)| {
-                    ["1", "0"].map(|k| {
-                        (
-                            format!("{name}/k_cm-{k}/report.html"),
-                            format!("{name}, {fingers} fingers, k_cm = {k}"),
-                        )
-                    })
-                })
-                .collect::<Vec<_>>(),
+            &reports,
         )?;
     }
     staged.commit()?;

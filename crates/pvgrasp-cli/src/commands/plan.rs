@@ -113,15 +113,15 @@ pub fn posed(views: &Views, sils: Vec<Silhouette>) -> Vec<(Camera, Silhouette)> 
         .collect()
 }
 
-/// Reconstructs the object of `views` from their silhouettes `sils` (frame order) and plans
-/// `hand`'s grasp.
+/// Reconstructs the object of `views` from their cameras and silhouettes `posed` (frame
+/// order, as [`posed`] pairs them) and plans `hand`'s grasp.
 pub fn plan_views(
     views: &Views,
-    sils: Vec<Silhouette>,
+    posed: &[(Camera, Silhouette)],
     hand: &Hand,
     opts: &GraspOptions,
 ) -> Result<GraspPlan> {
-    plan_grasp(&posed(views, sils), views.table_plane, hand, opts).map_err(|e| {
+    plan_grasp(posed, views.table_plane, hand, opts).map_err(|e| {
         let message = format!("{}: {e}", views.source.display());
         match e {
             GraspError::Cancelled => anyhow::Error::new(crate::output::Cancelled),
@@ -324,8 +324,8 @@ impl Planned<'_> {
                 eprintln!("warning: {w}");
             }
         }
-        let kept = outputs.report.then(|| sils.clone());
-        let plan = plan_views(views, sils, hand, &opts)?;
+        let posed = posed(views, sils);
+        let plan = plan_views(views, &posed, hand, &opts)?;
         let t2 = Instant::now();
         let rec = &plan.reconstruction;
         let ply = dir.join("surface.ply");
@@ -374,14 +374,14 @@ impl Planned<'_> {
         grasp["warnings"] = json!(warnings);
         more(&plan, &opts, grip.as_ref().ok(), &mut grasp)?;
         write_json(&dir.join("grasp.json"), &grasp)?;
-        if let Some(sils) = &kept {
+        if outputs.report {
             super::report::write(
                 dir,
                 self.name.clone(),
                 &plan,
                 hand,
                 &opts,
-                (views, sils),
+                (views, &posed),
                 grip.as_ref().ok(),
                 &grasp,
             )?;

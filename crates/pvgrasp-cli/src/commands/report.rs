@@ -2,6 +2,7 @@
 //! in `figures/` (PNG pictures, SVG plots).
 
 use anyhow::{Context, Result};
+use pvgrasp::camera::Camera;
 use pvgrasp::grasp::{GraspOptions, GraspPlan};
 use pvgrasp::grip::GripForces;
 use pvgrasp::hand::Hand;
@@ -40,8 +41,8 @@ pub fn object_name(views: &Views) -> String {
         .map_or_else(|| "object".into(), |n| n.to_string_lossy().into_owned())
 }
 
-/// Writes `dir`/report.html for `plan` (made with `opts` from `views` and their silhouettes
-/// `sils`), with the timings and warnings of its `grasp` (grasp.json).
+/// Writes `dir`/report.html for `plan` (made with `opts` from `views`, whose cameras and
+/// silhouettes `posed` pairs), with the timings and warnings of its `grasp` (grasp.json).
 #[allow(clippy::too_many_arguments)]
 pub fn write(
     dir: &Path,
@@ -49,7 +50,7 @@ pub fn write(
     plan: &GraspPlan,
     hand: &Hand,
     opts: &GraspOptions,
-    (views, sils): (&Views, &[Silhouette]),
+    (views, posed): (&Views, &[(Camera, Silhouette)]),
     grip: Option<&GripForces>,
     grasp: &Value,
 ) -> Result<()> {
@@ -78,7 +79,7 @@ pub fn write(
             .frames
             .iter()
             .map(|f| f.image.as_ref())
-            .zip(sils)
+            .zip(posed.iter().map(|(_, s)| s))
             .collect(),
         quality: plan.quality(&opts.quality).ok(),
         grip,
