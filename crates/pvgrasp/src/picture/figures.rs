@@ -121,13 +121,12 @@ pub fn input_view(image: &RgbImage, sil: &Silhouette, max_width: u32) -> RgbImag
     out
 }
 
-/// The centre and radius of a sphere round `points` about `centre` (m).
-fn bound(centre: Vec3, points: impl IntoIterator<Item = Vec3>) -> (Vec3, f64) {
-    let r = points
+/// The radius of a sphere about `centre` round `points` (m; at least 1 mm).
+fn radius_round(centre: &Vec3, points: impl IntoIterator<Item = Vec3>) -> f64 {
+    points
         .into_iter()
         .map(|p| (p - centre).norm())
-        .fold(1e-3, f64::max);
-    (centre, r)
+        .fold(1e-3, f64::max)
 }
 
 /// The membrane's grid lines (meridians and parallels: the springs) over its shaded surface.
@@ -237,8 +236,9 @@ pub fn preshape(plan: &GraspPlan, view: Viewpoint) -> RgbImage {
 pub fn grasp(plan: &GraspPlan, hand: &Hand, view: Viewpoint, with_hand: bool) -> RgbImage {
     let rec = &plan.reconstruction;
     let t = &plan.trajectory;
-    let (centre, radius) = bound(
-        rec.center_of_mass,
+    let centre = rec.center_of_mass;
+    let radius = radius_round(
+        &centre,
         rec.surface
             .vertices
             .iter()
@@ -265,6 +265,8 @@ pub fn grasp(plan: &GraspPlan, hand: &Hand, view: Viewpoint, with_hand: bool) ->
         12,
     );
     c.overlay(&cm_dot, CENTRE, 0.9);
+    let (approach, closing): (Vec<_>, Vec<_>) =
+        t.samples.iter().partition(|s| s.t < t.closing_start);
     for i in 0..g.contacts.len() {
         let planned: Vec<Vec3> = plan
             .history
@@ -275,8 +277,6 @@ pub fn grasp(plan: &GraspPlan, hand: &Hand, view: Viewpoint, with_hand: bool) ->
         for p in &planned {
             c.dot(p, YELLOW, 4.0);
         }
-        let (approach, closing): (Vec<_>, Vec<_>) =
-            t.samples.iter().partition(|s| s.t < t.closing_start);
         let pts = |v: &[&crate::trajectory::TrajectorySample]| -> Vec<Vec3> {
             v.iter().map(|s| s.points[i]).collect()
         };

@@ -170,14 +170,7 @@ impl Canvas {
     /// Draws a dot at `p` (m), `diameter` pixels across, with a dark rim.
     pub fn dot(&mut self, p: &Vec3, color: Color, diameter: f64) {
         if let Some((q, z)) = self.project(p) {
-            let r = 0.5 * diameter * SUPERSAMPLE as f64;
-            self.disc(q, z, r, [0.1; 3]);
-            self.disc(
-                q,
-                z * (1.0 + 1e-9),
-                (r - SUPERSAMPLE as f64).max(0.5),
-                color,
-            );
+            self.rimmed_disc(q, z, color, diameter);
         }
     }
 
@@ -185,10 +178,20 @@ impl Canvas {
     /// surfaces: for points that must show, such as contacts on a face turned away.
     pub fn marker(&mut self, p: &Vec3, color: Color, diameter: f64) {
         if let Some((q, _)) = self.project(p) {
-            let r = 0.5 * diameter * SUPERSAMPLE as f64;
-            self.disc(q, 1e30, r, [0.1; 3]);
-            self.disc(q, 2e30, (r - SUPERSAMPLE as f64).max(0.5), color);
+            self.rimmed_disc(q, 1e30, color, diameter);
         }
+    }
+
+    /// A disc `diameter` pixels across with a dark rim, at inverse depth `z`.
+    fn rimmed_disc(&mut self, q: [f64; 2], z: f64, color: Color, diameter: f64) {
+        let r = 0.5 * diameter * SUPERSAMPLE as f64;
+        self.disc(q, z, r, [0.1; 3]);
+        self.disc(
+            q,
+            z * (1.0 + 1e-9),
+            (r - SUPERSAMPLE as f64).max(0.5),
+            color,
+        );
     }
 
     /// A disc of radius `r` samples about `q` at inverse depth `z`, depth tested with the line

@@ -2,12 +2,12 @@
 //!
 //! The page is self-contained: every picture is embedded as a `data:` URI (PNG for the 3-D
 //! pictures, JPEG for the input views, SVG for the plots), and it has no script and loads
-//! nothing from elsewhere. In order: a summary, the input views with their silhouettes' outlines and boxes
-//! (§III), the preshape ellipsoid (§III-B), the membrane at several steps (Fig. 10), the
-//! fingers' paths and the final grasp from three viewpoints (Fig. 11), the convergence plots
-//! (the membrane's largest point speed against time with its rest speed, and the planner's
-//! largest ‖f'_i‖ over its grasps, the trajectories' via points, with ε_f), the quality
-//! measures (§VII-C), the grip forces (§VI) and the timings.
+//! nothing from elsewhere. In order: a summary, the input views with their silhouettes'
+//! outlines and boxes (§III), the preshape ellipsoid (§III-B), the membrane at several steps
+//! (Fig. 10), the fingers' paths and the final grasp from three viewpoints (Fig. 11), the
+//! convergence plots (the membrane's largest point speed against time with its rest speed, and
+//! the planner's largest ‖f'_i‖ over its grasps, the trajectories' via points, with ε_f), the
+//! quality measures (§VII-C), the grip forces (§VI) and the timings.
 
 pub mod plots;
 
@@ -135,47 +135,45 @@ fn scene_pictures(input: &ReportInput) -> (Vec<Picture>, Vec<Picture>, Vec<Pictu
     let plan = input.plan;
     let [first, side, top] = viewpoints();
     let dt = input.options.reconstruction.membrane.dt;
-    let jobs: Vec<usize> = (0..3).collect();
-    let mut done: Vec<Vec<Picture>> = jobs
-        .par_iter()
-        .map(|&job| match job {
-            0 => vec![Picture::png(
-                "The preshape ellipsoid (wire) round the final surface, the hand preshape's \
-                 first contacts (yellow) and its approach (red arrow)"
-                    .into(),
-                Some("preshape.png".into()),
-                &figures::preshape(plan, first),
-            )],
-            1 => figures::membrane_steps(plan, MEMBRANE_STEPS, first)
-                .into_par_iter()
-                .map(|(step, img)| {
-                    Picture::png(
-                        format!("membrane step {step} (t = {:.2} s)", step as f64 * dt),
-                        Some(format!("fig10-membrane-{step:05}.png")),
-                        &img,
-                    )
-                })
-                .collect(),
-            _ => [
-                (first, true, "with the closed hand"),
-                (side, false, "from the side"),
-                (top, false, "from above"),
-            ]
+    let preshape = || {
+        vec![Picture::png(
+            "The preshape ellipsoid (wire) round the final surface, the hand preshape's first \
+             contacts (yellow) and its approach (red arrow)"
+                .into(),
+            Some("preshape.png".into()),
+            &figures::preshape(plan, first),
+        )]
+    };
+    let membrane = || {
+        figures::membrane_steps(plan, MEMBRANE_STEPS, first)
             .into_par_iter()
-            .enumerate()
-            .map(|(k, (view, hand, what))| {
+            .map(|(step, img)| {
                 Picture::png(
-                    format!("the grasp {what}"),
-                    Some(format!("fig11-grasp-{}.png", k + 1)),
-                    &figures::grasp(plan, input.hand, view, hand),
+                    format!("membrane step {step} (t = {:.2} s)", step as f64 * dt),
+                    Some(format!("fig10-membrane-{step:05}.png")),
+                    &img,
                 )
             })
-            .collect(),
+            .collect()
+    };
+    let grasp = || {
+        [
+            (first, true, "with the closed hand"),
+            (side, false, "from the side"),
+            (top, false, "from above"),
+        ]
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, (view, hand, what))| {
+            Picture::png(
+                format!("the grasp {what}"),
+                Some(format!("fig11-grasp-{}.png", k + 1)),
+                &figures::grasp(plan, input.hand, view, hand),
+            )
         })
-        .collect();
-    let grasp = done.pop().unwrap_or_default();
-    let membrane = done.pop().unwrap_or_default();
-    let preshape = done.pop().unwrap_or_default();
+        .collect()
+    };
+    let (preshape, (membrane, grasp)) = rayon::join(preshape, || rayon::join(membrane, grasp));
     (preshape, membrane, grasp)
 }
 
