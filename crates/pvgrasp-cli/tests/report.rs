@@ -8,7 +8,7 @@
 mod common;
 
 use base64::Engine;
-use common::{pvgrasp, s, small_views, temp};
+use common::{plan, pvgrasp, s, small_views, temp};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -43,15 +43,7 @@ fn plan_report_is_self_contained_with_every_picture_showing_something() {
     let dir = temp("report-plan");
     let views = small_views(&dir);
     let out = dir.join("out");
-    let (code, _, err) = pvgrasp(&[
-        "plan",
-        s(&views),
-        "--out",
-        s(&out),
-        "--use-masks",
-        "--report",
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let grasp = plan(&views, &out, &["--report"]);
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     // nothing from elsewhere, no script
     for bad in ["http://", "https://", "<script", "<link", "@import"] {
@@ -154,8 +146,6 @@ fn plan_report_is_self_contained_with_every_picture_showing_something() {
         assert!(html.contains(section), "no {section}");
     }
     // the report's quality values are grasp.json's
-    let grasp: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap();
     let q1 = grasp["quality"]["q1"].as_f64().unwrap();
     assert!(
         html.contains(&format!("<td>{q1:.5}</td>")),
@@ -337,16 +327,7 @@ fn rerun_recording_holds_the_evolution() {
     let dir = temp("report-rerun");
     let views = small_views(&dir);
     let rrd = dir.join("plan.rrd");
-    let (code, _, err) = pvgrasp(&[
-        "plan",
-        s(&views),
-        "--out",
-        s(&dir.join("out")),
-        "--use-masks",
-        "--rerun",
-        s(&rrd),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    plan(&views, &dir.join("out"), &["--rerun", s(&rrd)]);
     let bytes = std::fs::read(&rrd).unwrap();
     assert_eq!(&bytes[..4], b"RRF2", "not a Rerun recording");
     // every entity of the recording (the schema names them in plain text)

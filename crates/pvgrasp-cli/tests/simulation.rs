@@ -2,13 +2,9 @@
 //! rows and totals, and shards merged into what one run writes.
 
 mod common;
-use common::{fails, pvgrasp, s, temp};
+use common::{fails, pvgrasp, read_json, s, temp};
 use serde_json::Value;
 use std::path::Path;
-
-fn read(path: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
 
 /// The forces of grasp.json hold the object's weight: they sum to m g upward and have no
 /// torque about c_m; each lies inside its friction cone; the simulation block names a phase;
@@ -29,7 +25,7 @@ fn run_simulate_writes_balanced_grip_forces_and_the_outcome() {
         "--simulate",
     ]);
     assert_eq!(code, 0, "{err}");
-    let g = read(&out.join("grasp.json"));
+    let g = read_json(&out.join("grasp.json"));
     assert_eq!(g["grip"]["holds"], Value::Bool(true), "{}", g["grip"]);
     let mass = g["grip"]["mass_kg"].as_f64().unwrap();
     let mu = g["grip"]["mu"].as_f64().unwrap();
@@ -136,7 +132,7 @@ fn eval_runs_a_folder_and_its_shards_merge_into_the_same_result() {
         args.extend_from_slice(extra);
         let (code, _, err) = pvgrasp(&args);
         assert_eq!(code, 0, "{err}");
-        read(&out.join("eval.json"))
+        read_json(&out.join("eval.json"))
     };
     let whole = run(&dir.join("whole"), &[]);
     let rows = whole["objects"].as_array().unwrap();
@@ -197,7 +193,7 @@ fn eval_runs_a_folder_and_its_shards_merge_into_the_same_result() {
         s(&merged_dir),
     ]);
     assert_eq!(code, 0, "{err}");
-    let merged = read(&merged_dir.join("eval.json"));
+    let merged = read_json(&merged_dir.join("eval.json"));
     assert_eq!(untimed(merged), untimed(whole.clone()));
     for r in rows {
         assert!(merged_dir.join(r["grasp"].as_str().unwrap()).exists());

@@ -23,6 +23,11 @@ pub fn temp(name: &str) -> PathBuf {
     d
 }
 
+/// The JSON file at `path`.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -61,7 +66,7 @@ pub fn plan(views: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
     args.extend(extra);
     let (code, _, err) = pvgrasp(&args);
     assert_eq!(code, 0, "plan {extra:?}: {err}");
-    serde_json::from_str(&std::fs::read_to_string(out.join("grasp.json")).unwrap()).unwrap()
+    read_json(&out.join("grasp.json"))
 }
 
 /// Runs the same expecting the error contract of [`fails`] with `needle`.
