@@ -6,7 +6,8 @@
 //!
 //! The fingertips are spheres of the hand's fingertip radius (dynamic bodies of `tip_mass`,
 //! without gravity), each hanging from its finger — a kinematic body the hand carries — by a
-//! prismatic joint along its contact's pressing direction −n, and pushed along it by the
+//! joint that lets it travel along its contact's pressing direction −n (and, on a stiff spring
+//! K_t, a little across it: a fingertip pad's compliance, see `scene`), pushed along it by the
 //! impedance law F = K (depth − s) − D ṡ (s the fingertip's travel past its finger,
 //! `stiffness` K, `damping` D; an applied force, see `scene`): the normal force is regulated, the finger holds its place across it (an
 //! isotropic spring toward a point inside the object let the fingertips slide round it when
@@ -56,6 +57,10 @@ pub struct SimOptions {
     pub stiffness: f64,
     pub damping: f64,
     pub tip_mass: f64,
+    /// K_t (N/m): the fingertips' stiffness across the pressing direction (see `scene`; 0: rigid,
+    /// as before). Over the corpus (640x480, 3 and 4 fingers): 55 of 104 grasps held with
+    /// 1000, 51 with 3000, 46 rigid.
+    pub tangential_stiffness: f64,
     /// The force loop's time constant (s) during the squeeze.
     pub force_time: f64,
     /// The planned approach and closing are compressed to at most these (s).
@@ -91,6 +96,7 @@ impl Default for SimOptions {
             stiffness: 1000.0,
             damping: 20.0,
             tip_mass: 0.05,
+            tangential_stiffness: 1000.0,
             force_time: 0.05,
             approach_time: 2.0,
             closing_time: 2.0,
@@ -157,6 +163,10 @@ pub struct SimOutcome {
     /// regrip's) and its mean contact force over the last 0.1 s of the squeeze (N).
     pub set_points: Vec<f64>,
     pub squeeze_forces: Vec<f64>,
+    /// Per finger, the share of its friction cone its contact used (tangential force over μ
+    /// times the normal force) on average over the last 0.1 s before the shake, the object
+    /// held still in the air; 0 for a finger not touching, empty when it did not get there.
+    pub friction_use: Vec<f64>,
     /// Steps taken and simulated time (s).
     pub steps: usize,
     pub time_s: f64,
@@ -203,6 +213,7 @@ pub fn simulate(
         press: &press,
         tip_radius: path.fingertip_radius,
         tip_mass: opts.tip_mass,
+        tangential_stiffness: opts.tangential_stiffness,
         links: if opts.whole_hand {
             &start_links
         } else {
@@ -214,6 +225,7 @@ pub fn simulate(
         set_points: closure.set_points.clone(),
         steps: 0,
         peak: 0.0,
+        friction_use: Vec::new(),
     };
     let initial = scene.object_pose();
     let center = scene.object_center();
@@ -310,6 +322,14 @@ pub fn simulate(
                 .collect()
         });
         run.step(&mut scene, &carried, &pressing, &depth, links.as_deref());
+        let before_shake = motion.shake_start() - t;
+        if (0.0..0.1).contains(&before_shake) {
+            let tail = (0.1 / opts.dt).round().max(1.0);
+            run.friction_use.resize(n, 0.0);
+            for (i, u) in run.friction_use.iter_mut().enumerate() {
+                *u += scene.friction_use(i, opts.mu).unwrap_or(0.0) / tail;
+            }
+        }
         let relative = m.inverse() * scene.object_pose();
         worst = motion_between(&grasped, &relative, &center);
         if worst.0 > opts.max_drift || worst.1 > opts.max_rotation_deg {
@@ -407,6 +427,7 @@ struct Run<'a> {
     set_points: Vec<f64>,
     steps: usize,
     peak: f64,
+    friction_use: Vec<f64>,
 }
 
 impl Run<'_> {
@@ -443,6 +464,7 @@ impl Run<'_> {
             rotation_deg: rotation,
             peak_force_n: self.peak,
             squeeze_forces: squeeze,
+            friction_use: self.friction_use.clone(),
             set_points: self.set_points.clone(),
             steps: self.steps,
             time_s: self.steps as f64 * self.opts.dt,

@@ -2,9 +2,15 @@
 //! spheres and, for the whole-hand option, the finger links as capsules.
 //!
 //! Each fingertip hangs from a kinematic body that the hand carries (its finger, `base`) by a
-//! prismatic joint along the pressing direction, and a spring-damper along that joint pushes
-//! it (`drive`: stiffness in N/m, damping in N s/m, an applied force): the impedance law along
-//! the normal, the finger rigid across it. The spring's rest point is how far past the base
+//! joint that keeps its orientation and lets it travel along the pressing direction, where a
+//! spring-damper pushes it (`drive`: stiffness in N/m, damping in N s/m, an applied force): the
+//! impedance law along the normal. Across that direction the fingertip sits on a stiff,
+//! critically damped spring (`tangential_stiffness` K_t, the joint's position motors; 0 makes
+//! it rigid, a prismatic joint), the compliance of a real fingertip's pad. With rigid
+//! fingertips the tangential contact forces — statically indeterminate with three or more
+//! contacts — came out of the solver's history, not the loads: four fingers round a puck held
+//! its weight with twice the friction the weight needs, each contact halfway to the edge of its
+//! cone before the shake; with K_t = 1000 N/m each carried its quarter of the weight. The spring's rest point is how far past the base
 //! the fingertip should be (`depth`). (Rapier's joint motor in place of the applied force let
 //! the fingertips sink millimetre by millimetre into the object, the soft motor and contact
 //! constraints giving way to each other, and the grip fell to half its set-point.)
@@ -127,6 +133,8 @@ pub struct SceneSpec<'a> {
     pub press: &'a [Vector3<f64>],
     pub tip_radius: f64,
     pub tip_mass: f64,
+    /// K_t (N/m): the fingertip's spring across its pressing direction (0: rigid).
+    pub tangential_stiffness: f64,
     /// Per finger, its links at the start (empty: fingertips only).
     pub links: &'a [Vec<Link>],
 }
@@ -187,7 +195,26 @@ impl Scene {
                     .collision_groups(groups(TIPS, OBJECT | TABLE)),
                 Some(body),
             );
-            let joint = PrismaticJointBuilder::new(Vector::X).limits([-0.03, 0.05]);
+            let joint = if spec.tangential_stiffness > 0.0 {
+                // critically damped across the pressing direction
+                let (k, c) = (
+                    spec.tangential_stiffness,
+                    2.0 * (spec.tangential_stiffness * spec.tip_mass).sqrt(),
+                );
+                let mut j = GenericJointBuilder::new(JointAxesMask::ANG_AXES)
+                    .limits(JointAxis::LinX, [-0.03, 0.05]);
+                for axis in [JointAxis::LinY, JointAxis::LinZ] {
+                    j = j
+                        .motor_model(axis, MotorModel::ForceBased)
+                        .motor_position(axis, 0.0, k, c);
+                }
+                j.build()
+            } else {
+                PrismaticJointBuilder::new(Vector::X)
+                    .limits([-0.03, 0.05])
+                    .build()
+                    .into()
+            };
             world.insert_impulse_joint(base, body, joint);
             tips.push(body);
             tip_colliders.push(collider);
@@ -325,6 +352,26 @@ impl Scene {
             .contact_pair(self.tip_colliders[i], self.object_collider)
             .map_or(0.0, |p| p.total_impulse_magnitude())
             / self.world.integration_parameters.dt
+    }
+}
+
+impl Scene {
+    /// How much of its friction fingertip `i` used over the last step: its contacts' tangential
+    /// impulse over μ times their normal impulse (1 at the edge of the cone, sliding); `None`
+    /// when it does not touch the object. Read from the contacts the solver saw.
+    pub fn friction_use(&self, i: usize, mu: f64) -> Option<f64> {
+        let pair = self
+            .world
+            .narrow_phase
+            .contact_pair(self.tip_colliders[i], self.object_collider)?;
+        let (mut normal, mut tangential) = (0.0, 0.0);
+        for m in pair.solver_manifolds() {
+            for c in &m.points {
+                normal += c.data.impulse;
+                tangential += c.data.tangent_impulse.norm();
+            }
+        }
+        (normal > 0.0).then(|| tangential / (mu * normal))
     }
 }
 

@@ -163,3 +163,49 @@ fn the_regrip_keeps_the_plans_margin() {
     assert!(o.set_points.iter().all(|&s| s >= 1.5), "{:?}", o.set_points);
     assert!(o.set_points.iter().any(|&s| s > 1.5), "{:?}", o.set_points);
 }
+
+/// Four fingers 90° apart round a puck's rim hold its weight: with compliant fingertip pads
+/// (K_t = 1000 N/m) each contact carries its share, well inside its cone; with rigid ones the
+/// solver's history leaves the contacts using far more friction than the weight needs.
+#[test]
+fn compliant_fingertips_share_the_weight_and_rigid_ones_lock_in_friction() {
+    let (r, h) = (0.05, 0.033);
+    let puck = pvgrasp::mesh::builtin::cylinder(r, h, 64);
+    let (contacts, normals): (Vec<_>, Vec<_>) = (0..4)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 4.0;
+            let n = Vector3::new(a.cos(), a.sin(), 0.0);
+            (Vector3::new(0.0, 0.0, h / 2.0) + n * r, n)
+        })
+        .unzip();
+    let path = straight_in(&contacts, &normals);
+    let closure = Closure {
+        contacts,
+        normals,
+        set_points: vec![1.8; 4],
+    };
+    let run = |k_t: f64| {
+        let opts = SimOptions {
+            tangential_stiffness: k_t,
+            ..SimOptions::default()
+        };
+        let o = simulate(&puck, &path, &closure, &opts).unwrap();
+        assert!(o.success, "K_t = {k_t}: {o:?}");
+        assert_eq!(o.friction_use.len(), 4);
+        let most = o.friction_use.iter().fold(0.0, |a: f64, &b| a.max(b));
+        eprintln!("K_t = {k_t}: friction use {:?}", o.friction_use);
+        most
+    };
+    // each finger's share of the weight: m g / 4 tangential at 1.8 N normal, μ = 0.5
+    let share = 0.1 * 9.81 / 4.0 / (0.5 * 1.8);
+    let compliant = run(1000.0);
+    let rigid = run(0.0);
+    assert!(
+        compliant < 1.5 * share,
+        "{compliant} against a share of {share}"
+    );
+    assert!(
+        rigid > compliant + 0.1,
+        "rigid {rigid}, compliant {compliant}"
+    );
+}

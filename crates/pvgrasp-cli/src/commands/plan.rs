@@ -222,6 +222,8 @@ pub fn grasp_blocks(
         "planner": {
             "iterations": plan.iterations,
             "refined_steps": plan.refined_steps,
+            "ascent": opts.planner.ascent.measure.map(|m| m.name()),
+            "ascent_moves": plan.ascent_moves,
             "converged": plan.termination == Termination::Converged,
             "termination": plan.termination.name(),
             "pinned": plan.pinned.iter().map(|&(f, why)| json!({"finger": hand.fingers[f].name, "by": why.name()})).collect::<Vec<_>>(),

@@ -62,6 +62,10 @@ pub struct SimArgs {
     /// surface and press again (never below the plan's).
     #[arg(long)]
     pub regrip: bool,
+    /// K_t (N/m): each fingertip's spring across its pressing direction, a fingertip pad's
+    /// compliance (0: rigid) [default: 1000]
+    #[arg(long, value_parser = super::options::non_negative)]
+    pub fingertip_stiffness: Option<f64>,
 }
 
 /// A grasp that cannot hold the weight is still executed, every finger pressing with this (N).
@@ -89,6 +93,9 @@ impl SimArgs {
             mu: opts.grip.mu,
             whole_hand: self.whole_hand,
             regrip: self.regrip,
+            tangential_stiffness: self
+                .fingertip_stiffness
+                .unwrap_or(SimOptions::default().tangential_stiffness),
             ..SimOptions::default()
         };
         let o = simulate_plan(mesh, plan, hand, &set_points, &sim)?;
@@ -96,8 +103,10 @@ impl SimArgs {
             "success": o.success, "phase": o.phase.name(), "drift_m": o.drift_m,
             "rotation_deg": o.rotation_deg, "peak_force_n": o.peak_force_n, "engine": "rapier3d",
             "set_points_n": o.set_points, "set_points_from": if o.set_points != set_points { "regrip" } else { source },
-            "squeeze_forces_n": o.squeeze_forces, "whole_hand": self.whole_hand,
+            "squeeze_forces_n": o.squeeze_forces,
+            "friction_use": o.friction_use, "whole_hand": self.whole_hand,
             "steps": o.steps, "simulated_s": o.time_s, "mass_kg": sim.mass, "mu": sim.mu,
+            "fingertip_stiffness_n_per_m": sim.tangential_stiffness,
         }))
     }
 }

@@ -4,7 +4,7 @@
 
 use super::{global_search, GlobalOptions, Measure, SearchInput};
 use crate::camera::Camera;
-use crate::grasp::{plan_grasp, GraspError, GraspOptions, Mode};
+use crate::grasp::{plan_grasp, GraspError, GraspOptions, GraspPlan, Mode};
 use crate::hand::Hand;
 use crate::reconstruction::reconstruct;
 use crate::silhouette::Silhouette;
@@ -63,6 +63,10 @@ pub fn largest_nearest_distance(local: &[Vec3], global: &[Vec3]) -> f64 {
 /// Table I for the object seen in `views`: for each of `k_cms`, the local plan in parallel mode
 /// with `opts` (its k_cm set), and for each measure the global search on the same final surface
 /// with the same hand preshape (the c_m constraint when k_cm > 0; `global`'s other settings).
+/// With the planner's ascent on (`PlannerParams::ascent`), each measure's local plan climbs that
+/// measure (§V-B: "any quality index for the grasp can be used"), so a row compares the local
+/// and the global optimum of one measure; with it off (the paper), one local plan serves all
+/// three rows.
 pub fn table_one(
     views: &[(Camera, Silhouette)],
     table: Option<[f64; 4]>,
@@ -80,20 +84,32 @@ pub fn table_one(
         let mut local_opts = opts.clone();
         local_opts.mode = Mode::Parallel;
         local_opts.planner.gains.k_cm = k_cm;
-        let t = Instant::now();
-        let plan = plan_grasp(views, table, hand, &local_opts)?;
-        let local_ms = t.elapsed().as_secs_f64() * 1e3;
-        let quality = plan.quality(&opts.quality).ok();
-        let surface = plan.reconstruction.membrane.snapshot();
-        let input = SearchInput::new(
-            &surface,
-            plan.reconstruction.center_of_mass,
-            plan.reconstruction.max_radius,
-            hand,
-            &plan.hand_preshape,
-            table,
-        );
+        // with the ascent on, each measure's local grasp is the one the planner reaches
+        // climbing that measure; with it off, the paper's one grasp for all three
+        let climbing = local_opts.planner.ascent.measure.is_some();
+        let mut local: Option<(GraspPlan, f64)> = None;
         for measure in Measure::ALL {
+            if climbing || local.is_none() {
+                if climbing {
+                    local_opts.planner.ascent.measure = Some(measure);
+                }
+                let t = Instant::now();
+                let plan = plan_grasp(views, table, hand, &local_opts)?;
+                local = Some((plan, t.elapsed().as_secs_f64() * 1e3));
+            }
+            let Some((plan, local_ms)) = &local else {
+                continue;
+            };
+            let quality = plan.quality(&opts.quality).ok();
+            let surface = plan.reconstruction.membrane.snapshot();
+            let input = SearchInput::new(
+                &surface,
+                plan.reconstruction.center_of_mass,
+                plan.reconstruction.max_radius,
+                hand,
+                &plan.hand_preshape,
+                table,
+            );
             let search_opts = GlobalOptions {
                 measure,
                 through_center_of_mass: k_cm > 0.0,
@@ -119,7 +135,7 @@ pub fn table_one(
                 local: quality.map_or(0.0, |q| measure.of(&q)),
                 global: value,
                 d_m: largest_nearest_distance(&plan.grasp.contacts, &contacts),
-                local_ms,
+                local_ms: *local_ms,
                 global_ms: reconstruction_ms + search_ms,
                 global_contacts: contacts,
                 search,

@@ -24,49 +24,20 @@
 pub mod compare;
 mod fit;
 mod sampling;
-use sampling::{bound_directions, farthest_points, subsets};
+use sampling::{farthest_points, subsets};
 
 pub use fit::{hand_fits, HandFit};
 
 use crate::hand::{Hand, HandPreshape};
 use crate::membrane::Snapshot;
 use crate::planner::{angle_about, GraspPlane};
+pub use crate::quality::Measure;
 use crate::quality::{
-    cone_wrenches, epsilon, frictionless_quality, grasp_quality, Quality, QualityOptions,
+    bound_directions, cone_wrenches, grasp_quality, support_bound, Quality, QualityOptions,
 };
 use crate::rng::SplitMix64;
 use crate::Vec3;
 use rayon::prelude::*;
-
-/// Which measure the search maximises.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Measure {
-    Q1,
-    Q2,
-    Q3,
-}
-
-impl Measure {
-    pub const ALL: [Measure; 3] = [Measure::Q1, Measure::Q2, Measure::Q3];
-
-    pub fn name(&self) -> &'static str {
-        match self {
-            Measure::Q1 => "q1",
-            Measure::Q2 => "q2",
-            Measure::Q3 => "q3",
-        }
-    }
-
-    /// This measure's value in `q`.
-    pub fn of(&self, q: &Quality) -> f64 {
-        match self {
-            Measure::Q1 => q.q1,
-            Measure::Q2 => q.q2,
-            Measure::Q3 => q.q3,
-        }
-    }
-}
 
 /// The search's parameters.
 #[derive(Clone, Debug, PartialEq)]
@@ -260,14 +231,8 @@ impl SearchInput<'_> {
     /// The searched measure at `points` alone (`None` where it is undefined).
     fn value(&self, points: &[usize], opts: &GlobalOptions) -> Option<f64> {
         let (p, n) = self.contacts(points);
-        let (c, rho) = (&self.center_of_mass, self.max_radius);
-        match opts.measure {
-            Measure::Q1 => frictionless_quality(&p, &n, c, rho).ok().map(|q| q.0),
-            Measure::Q2 => frictionless_quality(&p, &n, c, rho).ok().map(|q| q.1),
-            Measure::Q3 => cone_wrenches(&p, &n, c, rho, &opts.quality)
-                .ok()
-                .map(|w| epsilon(&w)),
-        }
+        opts.measure
+            .evaluate(&p, &n, &self.center_of_mass, self.max_radius, &opts.quality)
     }
 
     /// The measure's upper bound at `points` (see the module docs).
@@ -281,15 +246,7 @@ impl SearchInput<'_> {
                 else {
                     return 0.0;
                 };
-                directions
-                    .iter()
-                    .map(|u| {
-                        w.iter()
-                            .map(|x| (0..6).map(|k| u[k] * x[k]).sum::<f64>())
-                            .fold(f64::NEG_INFINITY, f64::max)
-                    })
-                    .fold(f64::INFINITY, f64::min)
-                    .max(0.0)
+                support_bound(&w, directions).max(0.0)
             }
         }
     }

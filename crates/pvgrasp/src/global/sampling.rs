@@ -1,7 +1,6 @@
 //! The global search's sampling: candidate points spread over the surface, the contact
 //! subsets tried, and the fixed directions of the quality bound.
 
-use crate::rng::SplitMix64;
 use crate::Vec3;
 
 /// `count` points of `from` spread by farthest-point sampling (the first: the one farthest from
@@ -62,25 +61,4 @@ pub(super) fn subsets(k: usize, n: usize) -> Vec<Vec<usize>> {
             }
         }
     }
-}
-
-/// 62 unit directions in the wrench space: ±e_k and 50 fixed pseudo-random ones.
-pub(super) fn bound_directions() -> Vec<[f64; 6]> {
-    let mut out = Vec::new();
-    for k in 0..6 {
-        for s in [1.0, -1.0] {
-            let mut u = [0.0; 6];
-            u[k] = s;
-            out.push(u);
-        }
-    }
-    let mut rng = SplitMix64::new(0xb0_0d);
-    while out.len() < 62 {
-        let v: [f64; 6] = std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0);
-        let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if n > 1e-3 {
-            out.push(v.map(|x| x / n));
-        }
-    }
-    out
 }

@@ -92,6 +92,13 @@ impl GraspOptions {
         }
     }
 
+    /// The planner's parameters, the ascent measuring Q3 with `quality`'s friction model.
+    fn planner_params(&self) -> PlannerParams {
+        let mut params = self.planner.clone();
+        params.ascent.quality = self.quality;
+        params
+    }
+
     /// Whether the snapshot of membrane step `step` is kept (see `keep_snapshots`).
     fn keeps(&self, step: usize) -> bool {
         self.keep_snapshots > 0 && step.is_multiple_of(self.keep_snapshots)
@@ -152,6 +159,8 @@ pub struct GraspPlan {
     pub termination: Termination,
     pub iterations: usize,
     pub refined_steps: usize,
+    /// The moves of the quality ascent (`PlannerParams::ascent`).
+    pub ascent_moves: usize,
     /// The grasping fingers (hand indices) whose contacts the refinement pinned, and why
     /// (`Planner::pinned`).
     pub pinned: Vec<(usize, Pin)>,
@@ -236,7 +245,7 @@ fn plan_serial(
         &opts.preshape,
     )?;
     let t2 = Instant::now();
-    let mut planner = Planner::new(hand, &hp, &surface, table, opts.planner.clone());
+    let mut planner = Planner::new(hand, &hp, &surface, table, opts.planner_params());
     let termination = loop {
         if opts.cancelled() {
             return Err(GraspError::Cancelled);
@@ -321,6 +330,7 @@ struct Planned {
     termination: Termination,
     iterations: usize,
     refined_steps: usize,
+    ascent_moves: usize,
     pinned: Vec<(usize, Pin)>,
 }
 
@@ -331,6 +341,7 @@ impl Planned {
             termination,
             iterations: planner.iterations(),
             refined_steps: planner.refined_steps(),
+            ascent_moves: planner.ascent_moves(),
             pinned: planner.pinned().to_vec(),
         }
     }
@@ -358,6 +369,7 @@ fn finish_plan(
         termination: planned.termination,
         iterations: planned.iterations,
         refined_steps: planned.refined_steps,
+        ascent_moves: planned.ascent_moves,
         pinned,
         trajectory,
         times,

@@ -87,7 +87,7 @@ fn run_planner(
     let hp = preshape_hand(hand, &ellipsoid, &opts.fingers, table, &opts.preshape)?;
     let hand_time = t.elapsed();
     let _ = tx.send(Via::Begin(hp.clone()));
-    let mut planner = Planner::new(hand, &hp, &first, table, opts.planner.clone());
+    let mut planner = Planner::new(hand, &hp, &first, table, opts.planner_params());
     let mut work = Duration::ZERO;
     let mut sent = 0;
     let mut rest_sent = false;

@@ -51,10 +51,14 @@ pub use reach::palm_turned_to;
 pub use surface::{Closest, SurfaceQuery};
 mod refine;
 pub use refine::Pin;
+mod ascent;
+pub use ascent::Ascent;
+mod params;
+pub use params::{LengthUnit, PlannerParams};
 
 pub use forces::{angle_about, contact_forces, ContactForces, Gains, GraspPlane};
 
-use crate::hand::{barriers, BarrierGains, Hand, HandPreshape};
+use crate::hand::{barriers, Hand, HandPreshape};
 use crate::membrane::Snapshot;
 use crate::Vec3;
 use nalgebra::{DVector, Isometry3, UnitQuaternion};
@@ -62,73 +66,6 @@ use std::collections::HashMap;
 
 /// The planner's IK tolerance on a fingertip target (m).
 const IK_TOLERANCE: f64 = 1e-5;
-
-/// The unit of the distances in f_Π and f_cm.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LengthUnit {
-    /// Metres, the formulas of §V-B as written: the area force (k_a = 1 N on a unit vector)
-    /// then outweighs the plane and centre-of-mass forces about sixty-fold on a hand-sized
-    /// object.
-    Metre,
-    /// The object's size ρ, the largest distance from c_m to the surface (default): every
-    /// contribution is of order k, the paper's "same weight for all the contributions" (§VII-A).
-    ObjectSize,
-}
-
-/// The planner's parameters. (As a configuration table, without `gains` and `barrier`: those
-/// are tables of their own.)
-#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PlannerParams {
-    #[serde(skip)]
-    pub gains: Gains,
-    #[serde(skip)]
-    pub barrier: BarrierGains,
-    /// δ_f, the fingertips' distance from the surface while planning (m; §VII-A: 0.02).
-    pub safety_distance: f64,
-    /// Step cap.
-    pub max_iterations: usize,
-    /// The unit of the distances in f_Π and f_cm.
-    pub length_unit: LengthUnit,
-    /// A contact may only move where its finger reaches the target this well (m), or better
-    /// than it reaches the present one.
-    pub reach_tolerance: f64,
-    /// k_reach (N per unit length), part of f_b: pulls a contact whose fingertip target the
-    /// finger cannot reach toward the point it does reach. Off by default: at 5 it cut the
-    /// out-of-reach corpus cases from 22 to 17 of 94 but left the teddy's grasp 4.7° off
-    /// equilateral.
-    pub k_reach: f64,
-    /// Beyond the paper: after the grid search, slide the contacts off the grid points to the
-    /// forces' balance (see `refine`); false keeps the paper's grid-bound result.
-    pub refine: bool,
-    /// η (m/N), the largest step (m) and the step cap of the refinement.
-    pub refine_rate: f64,
-    pub refine_max_step: f64,
-    pub refine_steps: usize,
-    /// How far the palm may move from the preshape's place relative to the contacts (m) so
-    /// that the fingers reach (0: the palm keeps the preshape's offset).
-    pub max_palm_shift: f64,
-}
-
-impl Default for PlannerParams {
-    fn default() -> Self {
-        Self {
-            gains: Gains::default(),
-            barrier: BarrierGains::default(),
-            safety_distance: 0.02,
-            max_iterations: 5000,
-            length_unit: LengthUnit::ObjectSize,
-            k_reach: 0.0,
-            reach_tolerance: 1e-3,
-            refine: true,
-            refine_rate: 0.002,
-            refine_max_step: 5e-4,
-            refine_steps: 3000,
-            max_palm_shift: 0.03,
-        }
-    }
-}
 
 /// How the planning ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -233,8 +170,9 @@ pub struct Planner<'h> {
     ended: Option<Termination>,
     /// c_m, ρ and the membrane step they were computed for.
     c_m: Option<(usize, Vec3, f64)>,
-    /// Steps of the refinement, once it has run.
+    /// Steps of the refinement and moves of the ascent, once they have run.
     refined_steps: usize,
+    ascent_moves: usize,
     /// Whether the refinement is running. Then the palm does not turn about the approach with
     /// the contacts (a palm that followed a joint turn of all contacts would leave the barrier
     /// forces that drive it unchanged, and the contacts would slide round for ever), and the
@@ -292,6 +230,7 @@ impl<'h> Planner<'h> {
             ended: None,
             c_m: None,
             refined_steps: 0,
+            ascent_moves: 0,
             refining: false,
             pinned: Vec::new(),
             palm_held: None,
@@ -312,6 +251,11 @@ impl<'h> Planner<'h> {
     /// The refinement's steps (0 if it did not run).
     pub fn refined_steps(&self) -> usize {
         self.refined_steps
+    }
+
+    /// The ascent's moves (0 if it did not run).
+    pub fn ascent_moves(&self) -> usize {
+        self.ascent_moves
     }
 
     /// The contacts (index in contact order) that the refinement pinned, and why: the final
@@ -477,6 +421,9 @@ impl<'h> Planner<'h> {
             self.ended = Some(t);
             if at_rest && t != Termination::Converged && self.params.refine {
                 self.refine(snap);
+            }
+            if at_rest {
+                self.ascent_moves = self.ascend(snap);
             }
             self.settle_palm();
             return self.ended;

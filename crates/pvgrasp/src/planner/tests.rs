@@ -24,7 +24,8 @@ fn surface(e: &Ellipsoid, shape: impl Fn(&Vec3) -> Vec3) -> Snapshot {
     s
 }
 
-/// Plans to the end on the surface at rest; returns the final grasp and how it ended.
+/// Plans to the end on the surface at rest, as the paper (no quality ascent); returns the final
+/// grasp and how it ended.
 fn plan(snap: &Snapshot, e: &Ellipsoid, fingers: &[usize], gains: Gains) -> (Grasp, Termination) {
     plan_with(snap, e, fingers, gains, false)
 }
@@ -37,6 +38,19 @@ fn plan_with(
     gains: Gains,
     hand_limits: bool,
 ) -> (Grasp, Termination) {
+    let (g, end, _) = plan_climbing(snap, e, fingers, gains, hand_limits, None);
+    (g, end)
+}
+
+/// As [`plan_with`], the ascent climbing `ascent` (`None`: off); also returns its moves.
+fn plan_climbing(
+    snap: &Snapshot,
+    e: &Ellipsoid,
+    fingers: &[usize],
+    gains: Gains,
+    hand_limits: bool,
+    ascent: Option<crate::quality::Measure>,
+) -> (Grasp, Termination, usize) {
     let table = hand_limits.then_some([0.0, 0.0, 1.0, 0.0]);
     let hand = Hand::builtin();
     let mut pre = preshape_hand(&hand, e, fingers, table, &Default::default()).unwrap();
@@ -63,6 +77,10 @@ fn plan_with(
             off
         },
         reach_tolerance: if hand_limits { 1e-3 } else { f64::INFINITY },
+        ascent: Ascent {
+            measure: ascent,
+            ..Ascent::default()
+        },
         ..PlannerParams::default()
     };
     let mut p = Planner::new(&hand, &pre, snap, table, params);
@@ -80,7 +98,7 @@ fn plan_with(
         g.max_tangential,
         g.plane.centroid.z
     );
-    (g.clone(), end)
+    (g.clone(), end, p.ascent_moves())
 }
 
 /// Coplanar within 1 mm, every θ_i within 3° of 2π/n; returns the plane's distance from c_m.
@@ -256,4 +274,63 @@ fn on_an_egg_k_cm_0_takes_the_grasp_to_a_larger_section_away_from_c_m() {
             "{n} fingers: k_cm = 0 area {area_free} m² against the widest section's {best} m²"
         );
     }
+}
+
+/// The ascent climbs Q3 from the paper's grasp (the quality forces alone, as the tests above):
+/// never lower, the fingers in their order, and with k_cm = 1 the plane still within 2 mm of
+/// c_m (or no farther than the paper's grasp had it).
+#[test]
+fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() {
+    use crate::quality::{grasp_quality, Measure, QualityOptions};
+    let (r, a) = (0.04, 0.5);
+    let centre = Vec3::new(0.0, 0.0, 0.06);
+    let e = ellipsoid(centre, Vec3::repeat(r));
+    let snap = surface(&e, onto_egg(centre, r, a));
+    let q3 = |g: &Grasp| {
+        let rho = snap
+            .positions
+            .iter()
+            .map(|p| (p - g.center_of_mass).norm())
+            .fold(0.0, f64::max);
+        grasp_quality(
+            &g.contacts,
+            &g.normals,
+            &g.center_of_mass,
+            rho,
+            &QualityOptions::default(),
+        )
+        .unwrap()
+        .q3
+    };
+    let mut climbed = 0;
+    for k_cm in [1.0, 0.0] {
+        let gains = Gains {
+            k_cm,
+            ..Gains::default()
+        };
+        let fingers = [0, 1, 2, 3];
+        let (paper, _, none) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, None);
+        let (up, _, moves) = plan_climbing(&snap, &e, &fingers, gains, false, Some(Measure::Q3));
+        let (before, after) = (q3(&paper), q3(&up));
+        eprintln!("egg, k_cm = {k_cm}: Q3 {before:.4} -> {after:.4} in {moves} moves");
+        assert_eq!(none, 0);
+        assert!(
+            after >= before,
+            "k_cm = {k_cm}: Q3 fell from {before} to {after}"
+        );
+        assert!(keeps_order(
+            &up.contacts,
+            &up.center_of_mass,
+            &up.plane.normal
+        ));
+        if k_cm > 0.0 {
+            let limit = paper.plane_to_center_of_mass().max(2e-3) + 1e-9;
+            assert!(up.plane_to_center_of_mass() <= limit);
+        }
+        if after > before {
+            climbed += 1;
+            assert!(moves > 0);
+        }
+    }
+    assert!(climbed > 0, "the ascent moved no grasp");
 }

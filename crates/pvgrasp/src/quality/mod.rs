@@ -22,6 +22,7 @@
 
 pub mod hull;
 
+use crate::rng::SplitMix64;
 use crate::Vec3;
 use nalgebra::DMatrix;
 
@@ -51,6 +52,63 @@ pub struct Quality {
     pub q1: f64,
     pub q2: f64,
     pub q3: f64,
+}
+
+/// One of the three measures (which the global search maximises, or the planner's ascent
+/// climbs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Measure {
+    Q1,
+    Q2,
+    Q3,
+}
+
+impl Measure {
+    pub const ALL: [Measure; 3] = [Measure::Q1, Measure::Q2, Measure::Q3];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Measure::Q1 => "q1",
+            Measure::Q2 => "q2",
+            Measure::Q3 => "q3",
+        }
+    }
+
+    /// This measure's value in `q`.
+    pub fn of(&self, q: &Quality) -> f64 {
+        match self {
+            Measure::Q1 => q.q1,
+            Measure::Q2 => q.q2,
+            Measure::Q3 => q.q3,
+        }
+    }
+}
+
+impl Measure {
+    /// This measure of the grasp with contacts at `positions` (m) and outward normals
+    /// `normals` about `center` (m), torques scaled by `radius` = ρ (m); `None` where it is
+    /// undefined. Q1 and Q2 skip the cone wrenches, Q3 the singular values.
+    pub fn evaluate(
+        &self,
+        positions: &[Vec3],
+        normals: &[Vec3],
+        center: &Vec3,
+        radius: f64,
+        opts: &QualityOptions,
+    ) -> Option<f64> {
+        match self {
+            Measure::Q1 => frictionless_quality(positions, normals, center, radius)
+                .ok()
+                .map(|q| q.0),
+            Measure::Q2 => frictionless_quality(positions, normals, center, radius)
+                .ok()
+                .map(|q| q.1),
+            Measure::Q3 => cone_wrenches(positions, normals, center, radius, opts)
+                .ok()
+                .map(|w| epsilon(&w)),
+        }
+    }
 }
 
 /// A grasp the measures are not defined for.
@@ -194,20 +252,24 @@ pub fn tangents(n: &Vec3) -> (Vec3, Vec3) {
 /// Q3 of `wrenches`: the distance from the origin to the nearest facet of their convex hull
 /// when the origin is inside by more than 1e-12, else 0.
 pub fn epsilon(wrenches: &[[f64; 6]]) -> f64 {
-    match hull::convex_hull(wrenches) {
-        Ok(facets) => {
-            let d = facets
-                .iter()
-                .map(|f| f.offset)
-                .fold(f64::INFINITY, f64::min);
-            if d > 1e-12 {
-                d
-            } else {
-                0.0
-            }
-        }
-        Err(_) => 0.0,
+    match signed_epsilon(wrenches) {
+        Some(d) if d > 1e-12 => d,
+        _ => 0.0,
     }
+}
+
+/// The smallest offset of a facet of the wrenches' hull: ε when the origin is inside, and when
+/// it is outside minus how far it lies beyond the farthest facet plane it is outside of — a
+/// measure that goes on falling the farther a grasp is from force closure (Q3 is 0 for all of
+/// them). `None` when the wrenches span fewer than 6 dimensions.
+pub fn signed_epsilon(wrenches: &[[f64; 6]]) -> Option<f64> {
+    let facets = hull::convex_hull(wrenches).ok()?;
+    Some(
+        facets
+            .iter()
+            .map(|f| f.offset)
+            .fold(f64::INFINITY, f64::min),
+    )
 }
 
 /// Q1, Q2 and Q3 of the grasp with contacts at `positions` (m) and outward normals `normals`,
@@ -245,4 +307,40 @@ fn frictionless_of(c: &Contacts) -> (f64, f64) {
     }
     let s = matrix_of(c).singular_values();
     (s.min(), s.iter().product())
+}
+
+/// 62 unit directions in the wrench space: ±e_k and 50 fixed pseudo-random ones.
+pub fn bound_directions() -> Vec<[f64; 6]> {
+    let mut out = Vec::new();
+    for k in 0..6 {
+        for s in [1.0, -1.0] {
+            let mut u = [0.0; 6];
+            u[k] = s;
+            out.push(u);
+        }
+    }
+    let mut rng = SplitMix64::new(0xb0_0d);
+    while out.len() < 62 {
+        let v: [f64; 6] = std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0);
+        let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if n > 1e-3 {
+            out.push(v.map(|x| x / n));
+        }
+    }
+    out
+}
+
+/// The support function of the wrenches' hull at its lowest over `directions` (unit 6-vectors):
+/// min_u max_j u · w_j. Never below ε (Q3) when the origin is inside the hull; negative when a
+/// direction shows the origin outside it, by how far the hull falls short along it.
+pub fn support_bound(wrenches: &[[f64; 6]], directions: &[[f64; 6]]) -> f64 {
+    directions
+        .iter()
+        .map(|u| {
+            wrenches
+                .iter()
+                .map(|x| (0..6).map(|k| u[k] * x[k]).sum::<f64>())
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .fold(f64::INFINITY, f64::min)
 }

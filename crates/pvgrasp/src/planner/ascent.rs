@@ -1,0 +1,228 @@
+//! Beyond the paper (on by default, `PlannerParams::ascent`): once the paper's local search
+//! (and the refinement) has ended on the surface at rest, the contacts climb a grasp quality
+//! measure — Q3 by default — by hill climbing over the membrane's grid, one contact one grid
+//! step at a time, while the hand still reaches the grasp. §V-B: "any quality index for the
+//! grasp can be used in principle", and §VIII: "different grasp quality measures can be used in
+//! the same framework"; the ascent is that, a local search of the measure from the paper's
+//! locally optimal grasp.
+//!
+//! Why: the paper's forces make the grasp planar, equilateral and centred on c_m, which is not
+//! the same as resisting disturbances. Over the corpus in simulation (`pvgrasp eval`), 15 of the
+//! 16 grasps with Q3 above 0.2 held through the shake and none of the 10 with Q3 = 0 did; the
+//! paper's grasps had Q3 of 0 to 0.3.
+//!
+//! Each move: for every contact, every point of the ring of the grid point it is at (the eight
+//! around it, Fig. 7; a refined contact off the grid starts from the grid point nearest it) is
+//! a candidate, the other contacts staying. A candidate must keep the fingers' order round the
+//! plane, keep the fingertip above the table, leave the fingertip room to hover δ_f off the
+//! surface, and — when k_cm > 0, the paper's constraint — keep the grasp plane within
+//! `plane_tolerance` of c_m (or no farther than it was at the start of the ascent). The
+//! candidates that raise the measure are tried best first: the first whose fingertip targets
+//! every finger reaches (within `reach_tolerance`, or no worse than at the start) without two
+//! fingers colliding is taken, and becomes a via point of the trajectory. The ascent ends when
+//! no candidate improves the measure by more than a millionth, or after `max_moves`. Where Q3
+//! is 0 — the origin outside the hull of the cone wrenches, no force closure — it has no slope
+//! to climb; the ascent climbs the hull's smallest facet offset instead
+//! (`quality::signed_epsilon`: ε inside, minus how far outside the origin is).
+//!
+//! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
+//! parallel iterator here could take up the membrane's blocking task and wait on itself.
+
+use super::{keeps_order, GraspPlane, Planner};
+use crate::hand::fingers_collide;
+use crate::membrane::Snapshot;
+use crate::quality::{cone_wrenches, signed_epsilon, Measure, QualityOptions};
+use crate::Vec3;
+
+/// The ascent's parameters (as a configuration table: `[planner.ascent]`).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ascent {
+    /// The measure climbed; `None` keeps the paper's result (`measure = "none"` in a table).
+    #[serde(with = "measure_or_none")]
+    pub measure: Option<Measure>,
+    /// The most moves (one contact, one grid step each).
+    pub max_moves: usize,
+    /// With k_cm > 0: how far the grasp plane may pass from c_m (m), or as far as it did at
+    /// the start if that was farther.
+    pub plane_tolerance: f64,
+    /// The friction model of Q3 (the grasp options' `quality`, set by the pipeline).
+    #[serde(skip)]
+    pub quality: QualityOptions,
+}
+
+impl Default for Ascent {
+    fn default() -> Self {
+        Self {
+            measure: Some(Measure::Q3),
+            max_moves: 60,
+            plane_tolerance: 2e-3,
+            quality: QualityOptions::default(),
+        }
+    }
+}
+
+/// `Option<Measure>` as `"q1"`, `"q2"`, `"q3"` or `"none"` (TOML has no null).
+mod measure_or_none {
+    use crate::quality::Measure;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(m: &Option<Measure>, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(m.map_or("none", |m| m.name()))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Measure>, D::Error> {
+        let name = String::deserialize(d)?;
+        match name.as_str() {
+            "none" => Ok(None),
+            _ => Measure::ALL
+                .into_iter()
+                .find(|m| m.name() == name)
+                .map(Some)
+                .ok_or_else(|| {
+                    serde::de::Error::custom(format!(
+                        "unknown measure `{name}`: expected q1, q2, q3 or none"
+                    ))
+                }),
+        }
+    }
+}
+
+/// A candidate grasp of the ascent: which contact moves to which grid point, and its value.
+struct Candidate {
+    contact: usize,
+    point: usize,
+    value: f64,
+}
+
+impl Planner<'_> {
+    /// The ascent (see the module documentation) from the last grasp of the history, on
+    /// `snap`, the surface at rest. Returns the moves made.
+    pub(super) fn ascend(&mut self, snap: &Snapshot) -> usize {
+        let ascent = self.params.ascent;
+        let Some(measure) = ascent.measure else {
+            return 0;
+        };
+        let Some(start) = self.history.last().cloned() else {
+            return 0;
+        };
+        let (c_m, rho) = self.center_of_mass(snap);
+        let value_of = |p: &[Vec3], n: &[Vec3]| match measure {
+            // where ε is 0 (the origin outside the wrench hull), how far outside it is
+            Measure::Q3 => cone_wrenches(p, n, &c_m, rho, &ascent.quality)
+                .ok()
+                .and_then(|w| signed_epsilon(&w))
+                .unwrap_or(f64::NEG_INFINITY),
+            _ => measure
+                .evaluate(p, n, &c_m, rho, &ascent.quality)
+                .unwrap_or(0.0),
+        };
+        let approach = self.approach;
+        let plane_distance = |p: &[Vec3]| {
+            let plane = GraspPlane::fit(p, &-approach);
+            (c_m - plane.centroid).dot(&plane.normal).abs()
+        };
+        let through_center = self.params.gains.k_cm > 0.0;
+        let plane_limit = plane_distance(&start.contacts).max(ascent.plane_tolerance);
+        let reach_limit = start.ik_residual.max(self.params.reach_tolerance);
+        let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
+        let rest = self.rest.clone().filter(|q| q.step() == snap.step);
+        let table = self.table;
+        // each contact's grid point: where it is, or the one nearest it
+        let mut at: Vec<usize> = start
+            .contacts
+            .iter()
+            .map(|c| nearest_point(&snap.positions, c))
+            .collect();
+        let mut current = start;
+        let mut value = value_of(&current.contacts, &current.normals);
+        let mut moves = 0;
+        while moves < ascent.max_moves {
+            let tried: Vec<(usize, usize)> = (0..at.len())
+                .flat_map(|i| snap.grid.ring(at[i]).into_iter().map(move |k| (i, k)))
+                .filter(|&(i, k)| !at.iter().enumerate().any(|(j, &a)| j != i && a == k))
+                .collect();
+            let mut better: Vec<Candidate> = tried
+                .into_iter()
+                .filter_map(|(i, k)| {
+                    let (p, v) = (snap.positions[k], snap.normals[k]);
+                    let above = table.is_none_or(|[a, b, c, d]| {
+                        let centre = p + v * radius;
+                        a * centre.x + b * centre.y + c * centre.z + d >= radius + 1e-3
+                    });
+                    if !above || rest.as_ref().is_some_and(|q| !q.fits(&p, &v, delta)) {
+                        return None;
+                    }
+                    let mut contacts = current.contacts.clone();
+                    let mut normals = current.normals.clone();
+                    contacts[i] = p;
+                    normals[i] = v;
+                    if !keeps_order(&contacts, &c_m, &approach)
+                        || (through_center && plane_distance(&contacts) > plane_limit)
+                    {
+                        return None;
+                    }
+                    let q = value_of(&contacts, &normals);
+                    (q.is_finite()
+                        && (!value.is_finite() || q > value + 1e-6 * value.abs().max(1e-9)))
+                    .then_some(Candidate {
+                        contact: i,
+                        point: k,
+                        value: q,
+                    })
+                })
+                .collect();
+            better.sort_by(|a, b| {
+                b.value
+                    .total_cmp(&a.value)
+                    .then_with(|| (a.contact, a.point).cmp(&(b.contact, b.point)))
+            });
+            let mut taken = None;
+            for c in better {
+                let mut contacts = current.contacts.clone();
+                let mut normals = current.normals.clone();
+                contacts[c.contact] = snap.positions[c.point];
+                normals[c.contact] = snap.normals[c.point];
+                let saved = self.points.clone();
+                self.points[c.contact] = c.point;
+                let trial = self.evaluate_at(snap, contacts, normals);
+                let configs: Vec<_> = self
+                    .fingers
+                    .iter()
+                    .map(|&f| (f, &trial.joints[f]))
+                    .collect();
+                if trial.ik_residual <= reach_limit
+                    && fingers_collide(self.hand, &configs).is_none()
+                {
+                    taken = Some((c, trial));
+                    break;
+                }
+                self.points = saved;
+                self.restore(&current);
+            }
+            let Some((c, grasp)) = taken else {
+                break;
+            };
+            at[c.contact] = c.point;
+            value = c.value;
+            moves += 1;
+            current = grasp;
+            self.history.push(super::Grasp {
+                iteration: self.iterations,
+                ..current.clone()
+            });
+        }
+        moves
+    }
+}
+
+/// The index of the point of `positions` nearest `p`.
+fn nearest_point(positions: &[Vec3], p: &Vec3) -> usize {
+    (0..positions.len())
+        .min_by(|&a, &b| {
+            (positions[a] - p)
+                .norm_squared()
+                .total_cmp(&(positions[b] - p).norm_squared())
+        })
+        .unwrap_or(0)
+}
