@@ -1,5 +1,5 @@
 use super::*;
-use crate::hand::preshape_hand;
+use crate::hand::{preshape_hand, BarrierGains};
 use crate::membrane::{Membrane, MembraneParams};
 use crate::preshape::Ellipsoid;
 use nalgebra::Matrix3;
