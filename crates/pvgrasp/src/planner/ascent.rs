@@ -19,7 +19,8 @@
 //! `plane_tolerance` of c_m (or no farther than it was at the start of the ascent). The
 //! candidates that raise the measure are tried best first: the first whose fingertip targets
 //! every finger reaches (within `reach_tolerance`, or no worse than at the start) without two
-//! fingers colliding is taken, and becomes a via point of the trajectory. The ascent ends when
+//! fingers colliding is taken, and becomes a via point of the trajectory (with via points every
+//! 2 mm on the way, projected on the surface at rest). The ascent ends when
 //! no candidate improves the measure by more than a millionth, or after `max_moves`. Where Q3
 //! is 0 — the origin outside the hull of the cone wrenches, no force closure — it has no slope
 //! to climb; the ascent climbs the hull's smallest facet offset instead
@@ -87,6 +88,9 @@ mod measure_or_none {
         }
     }
 }
+
+/// The spacing of the via points along a move (m).
+const TRAIL_SPACING: f64 = 2e-3;
 
 /// A candidate grasp of the ascent: which contact moves to which grid point, and its value.
 struct Candidate {
@@ -203,6 +207,26 @@ impl Planner<'_> {
             let Some((c, grasp)) = taken else {
                 break;
             };
+            // via points every TRAIL_SPACING along the move, on the surface at rest, so that
+            // the trajectories follow the surface between grid points
+            if let Some(q) = &rest {
+                let (from, to) = (current.contacts[c.contact], grasp.contacts[c.contact]);
+                let parts = ((to - from).norm() / TRAIL_SPACING).floor() as usize;
+                self.restore(&current);
+                for s in 1..parts {
+                    let on = q.project(&(from + (to - from) * (s as f64 / parts as f64)));
+                    let (mut contacts, mut normals) =
+                        (current.contacts.clone(), current.normals.clone());
+                    contacts[c.contact] = on.point;
+                    normals[c.contact] = on.normal;
+                    let via = self.evaluate_at(snap, contacts, normals);
+                    self.history.push(super::Grasp {
+                        iteration: self.iterations,
+                        ..via
+                    });
+                }
+                self.restore(&grasp);
+            }
             at[c.contact] = c.point;
             value = c.value;
             moves += 1;
