@@ -1,11 +1,12 @@
 //! Speed of the local grasp planner (§V) on the final surface of the built-in teddy bear
 //! (13 masks of 1280x960, n_s = 1,523): from the hand preshape to the planner's end, with three
-//! fingers, on one core (the paper's whole process: about 1.5 s; the target for planning: 5 ms).
+//! fingers, on one core (the paper's whole process: about 1.5 s; the target for planning: 5 ms),
+//! with the paper's planner alone and with the quality ascent that follows it by default.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use pvgrasp::capture::{capture, CaptureOptions};
 use pvgrasp::hand::{preshape_hand, Hand, PreshapeOptions};
-use pvgrasp::planner::{Planner, PlannerParams};
+use pvgrasp::planner::{Ascent, Planner, PlannerParams};
 use pvgrasp::reconstruction::{reconstruct, ReconstructionOptions};
 use std::hint::black_box;
 
@@ -39,16 +40,34 @@ fn benches(c: &mut Criterion) {
             ))
         })
     });
-    g.bench_function("planning on the final surface (teddy, 3 fingers)", |b| {
-        b.iter(|| {
-            let mut p = Planner::new(&hand, &pre, &surface, table, PlannerParams::default());
-            loop {
-                if let Some(t) = p.step(&surface, true) {
-                    break black_box(t);
+    let paper = PlannerParams {
+        ascent: Ascent {
+            measure: None,
+            ..Ascent::default()
+        },
+        ..PlannerParams::default()
+    };
+    for (name, params) in [
+        (
+            "planning on the final surface, paper (teddy, 3 fingers)",
+            paper,
+        ),
+        (
+            "planning on the final surface, Q3 ascent (teddy, 3 fingers)",
+            PlannerParams::default(),
+        ),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut p = Planner::new(&hand, &pre, &surface, table, params.clone());
+                loop {
+                    if let Some(t) = p.step(&surface, true) {
+                        break black_box((t, p.ascent_moves()));
+                    }
                 }
-            }
-        })
-    });
+            })
+        });
+    }
     g.finish();
 }
 
