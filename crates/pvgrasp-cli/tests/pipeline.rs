@@ -356,6 +356,8 @@ fn compare_writes_table_one() {
         serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
     assert_eq!(c["object"], "box");
     assert!(c["search"].as_str().unwrap().contains("farthest-point"));
+    // by default each row's local plan climbs that row's measure
+    assert!(c["local_method"].as_str().unwrap().contains("hill climb"));
     let rows = c["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 6);
     for (r, (k, m)) in rows.iter().zip([

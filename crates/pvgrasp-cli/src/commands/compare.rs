@@ -39,8 +39,10 @@ pub struct Args {
 pub fn markdown(object: &str, table: &Table) -> String {
     let mut out = format!(
         "Table I for {object}: local (parallel) vs global (serial) grasps\n\n\
+         Local: {}.\n\n\
          | k_cm | measure | local | global | local/global | d_M (mm) | local (ms) | global (ms) |\n\
-         |---:|---|---:|---:|---:|---:|---:|---:|\n"
+         |---:|---|---:|---:|---:|---:|---:|---:|\n",
+        table.local_method
     );
     for r in &table.rows {
         let ratio = if r.global > 0.0 {
@@ -81,6 +83,7 @@ pub fn compare_json(object: &str, table: &Table) -> serde_json::Value {
     json!({
         "object": object,
         "search": table.rows.first().map_or("", |r| r.search.as_str()),
+        "local_method": table.local_method,
         "rows": rows,
         "time_ms": {"parallel_local": local, "serial_global": global},
     })
@@ -136,11 +139,15 @@ pub fn run(args: Args) -> Result<()> {
     };
     // one k_cm at a time, so that the progress bar moves
     let bar = crate::output::progress(k_cms.len() as u64, "compare");
-    let mut result = Table { rows: Vec::new() };
+    let mut result = Table {
+        rows: Vec::new(),
+        local_method: String::new(),
+    };
     for &k in &k_cms {
         let part = table_one(&posed, table, &hand, &opts, &[k], &global)
             .map_err(|e| anyhow::anyhow!("{input}: {e}"))?;
         result.rows.extend(part.rows);
+        result.local_method = part.local_method;
         bar.inc(1);
     }
     bar.finish_and_clear();

@@ -34,6 +34,8 @@ pub struct TableRow {
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Table {
     pub rows: Vec<TableRow>,
+    /// The local method, in words (with the ascent on, each row's plan climbs its measure).
+    pub local_method: String,
 }
 
 impl Table {
@@ -142,5 +144,15 @@ pub fn table_one(
             });
         }
     }
-    Ok(Table { rows })
+    let local_method = if opts.planner.ascent.measure.is_some() {
+        "the parallel local plan (§V's forces, the sub-grid refinement), then a hill climb of \
+         the row's measure over the membrane's grid (planner.ascent), one plan per measure"
+    } else {
+        "the paper's parallel local plan (§V's forces, the sub-grid refinement): one grasp \
+         for all three measures"
+    };
+    Ok(Table {
+        rows,
+        local_method: local_method.to_string(),
+    })
 }
