@@ -68,7 +68,11 @@ pub struct GripOptions {
     /// leaves out (the fingers' compliance, loads that come together, a contact's normal a
     /// little off): in simulation, set-points at s = 1 let objects slip in the shake.
     pub friction_safety: f64,
-    /// The smallest normal force of any contact (N): every finger keeps touching.
+    /// The smallest normal force of any contact (N): every finger keeps touching, and presses
+    /// hard enough that its friction resists the object pivoting about the other contacts
+    /// (point contacts have no torsional friction). Over the corpus in simulation (640x480, 3
+    /// and 4 fingers, 0.1 kg) 57 of 104 grasps held with 0.1 N, 60 with 2, 62 with 2.5, 61 with
+    /// 3; the rotations past 15° in the lift had come with a finger pressing 0.3 N.
     pub min_normal: f64,
     /// The largest normal force a finger can press with (N): a grasp that needs more does not
     /// hold.
@@ -84,7 +88,7 @@ impl Default for GripOptions {
             mass: 0.1,
             mu: 0.5,
             friction_safety: 2.0,
-            min_normal: 0.1,
+            min_normal: 2.5,
             max_normal: 20.0,
             disturbance: Some(Disturbance::default()),
         }

@@ -75,11 +75,22 @@ fn fingers_on_one_side_cannot_hold() {
 fn a_pinch_holds_the_weight_but_not_a_twist_about_its_axis() {
     // two point contacts cannot resist a torque about the line through them
     let (p, v) = equator(2, 0.03);
-    let opts = GripOptions::default();
+    // the least force that holds the weight, below the default floor
+    let opts = GripOptions {
+        min_normal: 0.1,
+        ..GripOptions::default()
+    };
     let g = grip_forces(&p, &v, &Vec3::zeros(), 0.03, &opts).unwrap();
     assert!(!g.margin);
     let expected = 0.1 * GRAVITY / (2.0 * 0.5 / opts.friction_safety);
     assert!((g.max_normal - expected).abs() < 1e-5, "{g:?}");
+    // with the default floor of 2.5 N every finger presses at least that
+    let floor = grip_forces(&p, &v, &Vec3::zeros(), 0.03, &GripOptions::default()).unwrap();
+    assert!(
+        expected < 2.5 && (floor.max_normal - 2.5).abs() < 1e-5,
+        "{floor:?}"
+    );
+    assert!(floor.set_points.iter().all(|&c| c >= 2.5 - 1e-7));
 }
 
 #[test]
