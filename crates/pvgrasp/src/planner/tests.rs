@@ -222,15 +222,28 @@ fn onto_egg(centre: Vec3, r: f64, a: f64) -> impl Fn(&Vec3) -> Vec3 {
     }
 }
 
+/// The egg of the tests below: radius r, skew a (see `onto_egg`), centred 6 cm up.
+const EGG_RADIUS: f64 = 0.04;
+const EGG_SKEW: f64 = 0.5;
+
+fn egg_centre() -> Vec3 {
+    Vec3::new(0.0, 0.0, 0.06)
+}
+
+/// The egg's ellipsoid (the membrane's start) and its surface.
+fn egg() -> (Ellipsoid, Snapshot) {
+    let e = ellipsoid(egg_centre(), Vec3::repeat(EGG_RADIUS));
+    let snap = surface(&e, onto_egg(egg_centre(), EGG_RADIUS, EGG_SKEW));
+    (e, snap)
+}
+
 /// The paper's k_cm = 0 result (§VII-B): the grasp plane leaves c_m for the section with the
 /// largest polygon. (With k_cm = 1, per unit of ρ, the plane stops part of the way to c_m: the
 /// area force pushes up the egg's slope as hard as f_cm pulls back.)
 #[test]
 fn on_an_egg_k_cm_0_takes_the_grasp_to_a_larger_section_away_from_c_m() {
-    let (r, a) = (0.04, 0.5);
-    let centre = Vec3::new(0.0, 0.0, 0.06);
-    let e = ellipsoid(centre, Vec3::repeat(r));
-    let snap = surface(&e, onto_egg(centre, r, a));
+    let (r, a, centre) = (EGG_RADIUS, EGG_SKEW, egg_centre());
+    let (e, snap) = egg();
     // the egg's sections: radius r √(1 − u²) (1 − a u) at height z_c + u r, widest where
     // 2a u² − u − a = 0
     let u_widest = (1.0 - (1.0 + 8.0 * a * a).sqrt()) / (4.0 * a);
@@ -282,10 +295,7 @@ fn on_an_egg_k_cm_0_takes_the_grasp_to_a_larger_section_away_from_c_m() {
 #[test]
 fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() {
     use crate::quality::{grasp_quality, Measure, QualityOptions};
-    let (r, a) = (0.04, 0.5);
-    let centre = Vec3::new(0.0, 0.0, 0.06);
-    let e = ellipsoid(centre, Vec3::repeat(r));
-    let snap = surface(&e, onto_egg(centre, r, a));
+    let (e, snap) = egg();
     let q3 = |g: &Grasp| {
         let rho = snap
             .positions
