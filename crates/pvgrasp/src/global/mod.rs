@@ -30,7 +30,7 @@ pub use fit::{hand_fits, HandFit};
 
 use crate::hand::{Hand, HandPreshape};
 use crate::membrane::Snapshot;
-use crate::planner::{angle_about, GraspPlane};
+use crate::planner::{angle_about, fingertip_clears_table, GraspPlane};
 pub use crate::quality::Measure;
 use crate::quality::{
     bound_directions, cone_wrenches, grasp_quality, support_bound, Quality, QualityOptions,
@@ -158,10 +158,12 @@ impl SearchInput<'_> {
         let r = self.hand.fingertip_radius;
         (0..self.surface.positions.len())
             .filter(|&k| {
-                let centre = self.surface.positions[k] + self.surface.normals[k] * r;
-                self.table.is_none_or(|[a, b, c, d]| {
-                    a * centre.x + b * centre.y + c * centre.z + d >= r + 1e-3
-                })
+                fingertip_clears_table(
+                    self.table,
+                    &self.surface.positions[k],
+                    &self.surface.normals[k],
+                    r,
+                )
             })
             .collect()
     }

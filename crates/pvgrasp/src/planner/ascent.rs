@@ -29,7 +29,7 @@
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
 
-use super::{keeps_order, GraspPlane, Planner};
+use super::{fingertip_clears_table, keeps_order, Grasp, GraspPlane, Planner};
 use crate::hand::fingers_collide;
 use crate::membrane::Snapshot;
 use crate::quality::{cone_wrenches, signed_epsilon, Measure, QualityOptions};
@@ -150,17 +150,12 @@ impl Planner<'_> {
                 .into_iter()
                 .filter_map(|(i, k)| {
                     let (p, v) = (snap.positions[k], snap.normals[k]);
-                    let above = table.is_none_or(|[a, b, c, d]| {
-                        let centre = p + v * radius;
-                        a * centre.x + b * centre.y + c * centre.z + d >= radius + 1e-3
-                    });
-                    if !above || rest.as_ref().is_some_and(|q| !q.fits(&p, &v, delta)) {
+                    if !fingertip_clears_table(table, &p, &v, radius)
+                        || rest.as_ref().is_some_and(|q| !q.fits(&p, &v, delta))
+                    {
                         return None;
                     }
-                    let mut contacts = current.contacts.clone();
-                    let mut normals = current.normals.clone();
-                    contacts[i] = p;
-                    normals[i] = v;
+                    let (contacts, normals) = moved(&current, i, p, v);
                     if !keeps_order(&contacts, &c_m, &approach)
                         || (through_center && plane_distance(&contacts) > plane_limit)
                     {
@@ -183,10 +178,12 @@ impl Planner<'_> {
             });
             let mut taken = None;
             for c in better {
-                let mut contacts = current.contacts.clone();
-                let mut normals = current.normals.clone();
-                contacts[c.contact] = snap.positions[c.point];
-                normals[c.contact] = snap.normals[c.point];
+                let (contacts, normals) = moved(
+                    &current,
+                    c.contact,
+                    snap.positions[c.point],
+                    snap.normals[c.point],
+                );
                 let saved = self.points.clone();
                 self.points[c.contact] = c.point;
                 let trial = self.evaluate_at(snap, contacts, normals);
@@ -215,12 +212,9 @@ impl Planner<'_> {
                 self.restore(&current);
                 for s in 1..parts {
                     let on = q.project(&(from + (to - from) * (s as f64 / parts as f64)));
-                    let (mut contacts, mut normals) =
-                        (current.contacts.clone(), current.normals.clone());
-                    contacts[c.contact] = on.point;
-                    normals[c.contact] = on.normal;
+                    let (contacts, normals) = moved(&current, c.contact, on.point, on.normal);
                     let via = self.evaluate_at(snap, contacts, normals);
-                    self.history.push(super::Grasp {
+                    self.history.push(Grasp {
                         iteration: self.iterations,
                         ..via
                     });
@@ -231,13 +225,22 @@ impl Planner<'_> {
             value = c.value;
             moves += 1;
             current = grasp;
-            self.history.push(super::Grasp {
+            self.history.push(Grasp {
                 iteration: self.iterations,
                 ..current.clone()
             });
         }
         moves
     }
+}
+
+/// The contacts and normals of `grasp` with contact `i` moved to `point` (m), outward normal
+/// `normal`.
+fn moved(grasp: &Grasp, i: usize, point: Vec3, normal: Vec3) -> (Vec<Vec3>, Vec<Vec3>) {
+    let (mut contacts, mut normals) = (grasp.contacts.clone(), grasp.normals.clone());
+    contacts[i] = point;
+    normals[i] = normal;
+    (contacts, normals)
 }
 
 /// The index of the point of `positions` nearest `p`.

@@ -529,6 +529,19 @@ impl<'h> Planner<'h> {
     }
 }
 
+/// Whether a fingertip of radius `radius` (m) touching the surface at `point` (m) with outward
+/// normal `normal` clears `table` ([a, b, c, d], unit upward normal) by 1 mm: its centre at
+/// least radius + 1 mm above the plane. Always true without a table.
+pub fn fingertip_clears_table(
+    table: Option<[f64; 4]>,
+    point: &Vec3,
+    normal: &Vec3,
+    radius: f64,
+) -> bool {
+    let centre = point + normal * radius;
+    table.is_none_or(|[a, b, c, d]| a * centre.x + b * centre.y + c * centre.z + d >= radius + 1e-3)
+}
+
 /// Whether the contacts `points` go once round c_m, in their order, about the normal of their
 /// own least-squares plane (oriented by `up`), c_m projected on it: the centre the equilateral
 /// force measures its angles about, so that no move carries a finger past its neighbour.
