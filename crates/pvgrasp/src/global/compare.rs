@@ -4,7 +4,7 @@
 
 use super::{global_search, GlobalOptions, Measure, SearchInput};
 use crate::camera::Camera;
-use crate::grasp::{plan_grasp, GraspError, GraspOptions, GraspPlan, Mode};
+use crate::grasp::{plan_grasp, GraspError, GraspOptions, Mode};
 use crate::hand::Hand;
 use crate::reconstruction::reconstruct;
 use crate::silhouette::Silhouette;
@@ -81,37 +81,43 @@ pub fn table_one(
     let t = Instant::now();
     reconstruct(views, table, &opts.reconstruction, |_| {}).map_err(GraspError::Preshape)?;
     let reconstruction_ms = t.elapsed().as_secs_f64() * 1e3;
+    let climbing = opts.planner.ascent.measure.is_some();
     let mut rows = Vec::new();
     for &k_cm in k_cms {
         let mut local_opts = opts.clone();
         local_opts.mode = Mode::Parallel;
         local_opts.planner.gains.k_cm = k_cm;
-        // with the ascent on, each measure's local grasp is the one the planner reaches
-        // climbing that measure; with it off, the paper's one grasp for all three
-        let climbing = local_opts.planner.ascent.measure.is_some();
-        let mut local: Option<(GraspPlan, f64)> = None;
-        for measure in Measure::ALL {
-            if climbing || local.is_none() {
-                if climbing {
-                    local_opts.planner.ascent.measure = Some(measure);
-                }
-                let t = Instant::now();
-                let plan = plan_grasp(views, table, hand, &local_opts)?;
-                local = Some((plan, t.elapsed().as_secs_f64() * 1e3));
+        // with the ascent on, one local plan per measure, climbing it; with it off, the paper's
+        // one plan for all three
+        let climbs: Vec<Option<Measure>> = if climbing {
+            Measure::ALL.map(Some).to_vec()
+        } else {
+            vec![None]
+        };
+        let mut plans = Vec::new();
+        for climb in climbs {
+            if climb.is_some() {
+                local_opts.planner.ascent.measure = climb;
             }
-            let Some((plan, local_ms)) = &local else {
-                continue;
-            };
+            let t = Instant::now();
+            let plan = plan_grasp(views, table, hand, &local_opts)?;
+            plans.push((plan, t.elapsed().as_secs_f64() * 1e3));
+        }
+        // the ascent comes after the reconstruction and the hand preshape: every plan has the
+        // same surface and preshape, which the global search starts from
+        let first = &plans[0].0;
+        let surface = first.reconstruction.membrane.snapshot();
+        let input = SearchInput::new(
+            &surface,
+            first.reconstruction.center_of_mass,
+            first.reconstruction.max_radius,
+            hand,
+            &first.hand_preshape,
+            table,
+        );
+        for (m, measure) in Measure::ALL.into_iter().enumerate() {
+            let (plan, local_ms) = &plans[if climbing { m } else { 0 }];
             let quality = plan.quality(&opts.quality).ok();
-            let surface = plan.reconstruction.membrane.snapshot();
-            let input = SearchInput::new(
-                &surface,
-                plan.reconstruction.center_of_mass,
-                plan.reconstruction.max_radius,
-                hand,
-                &plan.hand_preshape,
-                table,
-            );
             let search_opts = GlobalOptions {
                 measure,
                 through_center_of_mass: k_cm > 0.0,
@@ -144,7 +150,7 @@ pub fn table_one(
             });
         }
     }
-    let local_method = if opts.planner.ascent.measure.is_some() {
+    let local_method = if climbing {
         "the parallel local plan (§V's forces, the sub-grid refinement), then a hill climb of \
          the row's measure over the membrane's grid (planner.ascent), one plan per measure"
     } else {
