@@ -301,6 +301,8 @@ pub fn simulate(
     };
     let lift_steps = (motion.end() / opts.dt).round() as usize;
     let mut worst = (0.0, 0.0);
+    // friction_use averages the steps of the last 0.1 s before the shake
+    let tail = (0.1 / opts.dt).round().max(1.0);
     for k in 0..lift_steps {
         let t = (k + 1) as f64 * opts.dt;
         let m = motion.at(t);
@@ -324,7 +326,6 @@ pub fn simulate(
         run.step(&mut scene, &carried, &pressing, &depth, links.as_deref());
         let before_shake = motion.shake_start() - t;
         if (0.0..0.1).contains(&before_shake) {
-            let tail = (0.1 / opts.dt).round().max(1.0);
             run.friction_use.resize(n, 0.0);
             for (i, u) in run.friction_use.iter_mut().enumerate() {
                 *u += scene.friction_use(i, opts.mu).unwrap_or(0.0) / tail;

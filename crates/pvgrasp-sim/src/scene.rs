@@ -353,9 +353,7 @@ impl Scene {
             .map_or(0.0, |p| p.total_impulse_magnitude())
             / self.world.integration_parameters.dt
     }
-}
 
-impl Scene {
     /// How much of its friction fingertip `i` used over the last step: its contacts' tangential
     /// impulse over μ times their normal impulse (1 at the edge of the cone, sliding); `None`
     /// when it does not touch the object. Read from the contacts the solver saw.
