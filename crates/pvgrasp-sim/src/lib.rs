@@ -58,9 +58,16 @@ pub struct SimOptions {
     pub damping: f64,
     pub tip_mass: f64,
     /// K_t (N/m): the fingertips' stiffness across the pressing direction (see `scene`; 0: rigid,
-    /// as before). Over the corpus (640x480, 3 and 4 fingers): 55 of 104 grasps held with
-    /// 1000, 51 with 3000, 46 rigid.
+    /// as before). Over the corpus (640x480, 3 and 4 fingers, 240 Hz contacts): 81 of 104
+    /// grasps held with 1000, 80 with 500, 77 with 2000, 74 rigid.
     pub tangential_stiffness: f64,
+    /// The natural frequency (Hz) of rapier's soft contacts between moving bodies (twice this
+    /// against the fixed table, rapier's own ratio; see `scene`). Rapier's default, 30 Hz, is
+    /// a spring about as soft as the fingers' impedance against a fingertip's mass: pressing
+    /// 2.5–7 N the fingertips sank 2–18 mm into the object (the cube and the duck), and over
+    /// the corpus (640x480, 3 and 4 fingers) 62 of 104 grasps held; at 240 Hz they sink
+    /// 0.04–0.25 mm, and 81 held (81 with 480 and 1000 Hz too, 73 with 60, 80 with 120).
+    pub contact_frequency: f64,
     /// The force loop's time constant (s) during the squeeze.
     pub force_time: f64,
     /// The planned approach and closing are compressed to at most these (s).
@@ -97,6 +104,7 @@ impl Default for SimOptions {
             damping: 20.0,
             tip_mass: 0.05,
             tangential_stiffness: 1000.0,
+            contact_frequency: 240.0,
             force_time: 0.05,
             approach_time: 2.0,
             closing_time: 2.0,
@@ -214,6 +222,7 @@ pub fn simulate(
         tip_radius: path.fingertip_radius,
         tip_mass: opts.tip_mass,
         tangential_stiffness: opts.tangential_stiffness,
+        contact_frequency: opts.contact_frequency,
         links: if opts.whole_hand {
             &start_links
         } else {

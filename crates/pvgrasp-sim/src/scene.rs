@@ -7,10 +7,12 @@
 //! impedance law along the normal. Across that direction the fingertip sits on a stiff,
 //! critically damped spring (`tangential_stiffness` K_t, the joint's position motors; 0 makes
 //! it rigid, a prismatic joint), the compliance of a real fingertip's pad. With rigid
-//! fingertips the tangential contact forces — statically indeterminate with three or more
-//! contacts — came out of the solver's history, not the loads: four fingers round a puck held
-//! its weight with twice the friction the weight needs, each contact halfway to the edge of its
-//! cone before the shake; with K_t = 1000 N/m each carried its quarter of the weight. The spring's rest point is how far past the base
+//! fingertips on rapier's soft default contacts the tangential contact forces — statically
+//! indeterminate with three or more contacts — came out of the solver's history, not the loads:
+//! four fingers round a puck held its weight with twice the friction the weight needs, each
+//! contact halfway to the edge of its cone before the shake; with K_t = 1000 N/m each carried
+//! its quarter of the weight (with the stiff contacts used now, rigid ones do too, but over
+//! the corpus K_t = 1000 still holds the most grasps: `SimOptions::tangential_stiffness`). The spring's rest point is how far past the base
 //! the fingertip should be (`depth`). (Rapier's joint motor in place of the applied force let
 //! the fingertips sink millimetre by millimetre into the object, the soft motor and contact
 //! constraints giving way to each other, and the grip fell to half its set-point.)
@@ -135,6 +137,9 @@ pub struct SceneSpec<'a> {
     pub tip_mass: f64,
     /// K_t (N/m): the fingertip's spring across its pressing direction (0: rigid).
     pub tangential_stiffness: f64,
+    /// The natural frequency (Hz) of the contacts between moving bodies; twice it against the
+    /// fixed table.
+    pub contact_frequency: f64,
     /// Per finger, its links at the start (empty: fingertips only).
     pub links: &'a [Vec<Link>],
 }
@@ -150,6 +155,11 @@ impl Scene {
         // standing on the table walked 16 mm in 3 s by itself)
         world.integration_parameters.length_unit = 0.01;
         world.integration_parameters.friction_model = FrictionModel::Coulomb;
+        // stiff contacts: at rapier's 30 Hz a fingertip pressing a few newtons sank millimetres
+        // into the object (`SimOptions::contact_frequency`)
+        let p = &mut world.integration_parameters;
+        p.contact_softness.natural_frequency = spec.contact_frequency;
+        p.static_contact_softness.natural_frequency = 2.0 * spec.contact_frequency;
         let groups = |member: Group, filter: Group| {
             InteractionGroups::new(member, filter, InteractionTestMode::And)
         };

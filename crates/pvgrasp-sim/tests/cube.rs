@@ -165,10 +165,11 @@ fn the_regrip_keeps_the_plans_margin() {
 }
 
 /// Four fingers 90° apart round a puck's rim hold its weight: with compliant fingertip pads
-/// (K_t = 1000 N/m) each contact carries its share, well inside its cone; with rigid ones the
-/// solver's history leaves the contacts using far more friction than the weight needs.
+/// (K_t = 1000 N/m) each contact carries its share, well inside its cone. With rigid ones and
+/// rapier's soft default contacts (30 Hz) the solver's history left the contacts using far
+/// more friction than the weight needs; the stiff contacts (240 Hz) share it either way.
 #[test]
-fn compliant_fingertips_share_the_weight_and_rigid_ones_lock_in_friction() {
+fn compliant_fingertips_share_the_weight_and_rigid_ones_on_soft_contacts_lock_in_friction() {
     let (r, h) = (0.05, 0.033);
     let puck = pvgrasp::mesh::builtin::cylinder(r, h, 64);
     let (contacts, normals): (Vec<_>, Vec<_>) = (0..4)
@@ -184,28 +185,39 @@ fn compliant_fingertips_share_the_weight_and_rigid_ones_lock_in_friction() {
         normals,
         set_points: vec![1.8; 4],
     };
-    let run = |k_t: f64| {
+    let run = |k_t: f64, contact_frequency: f64| {
         let opts = SimOptions {
             tangential_stiffness: k_t,
+            contact_frequency,
             ..SimOptions::default()
         };
         let o = simulate(&puck, &path, &closure, &opts).unwrap();
         assert!(o.success, "K_t = {k_t}: {o:?}");
         assert_eq!(o.friction_use.len(), 4);
         let most = o.friction_use.iter().fold(0.0, |a: f64, &b| a.max(b));
-        eprintln!("K_t = {k_t}: friction use {:?}", o.friction_use);
+        eprintln!(
+            "K_t = {k_t}, {contact_frequency} Hz: friction use {:?}",
+            o.friction_use
+        );
         most
     };
     // each finger's share of the weight: m g / 4 tangential at 1.8 N normal, μ = 0.5
     let share = 0.1 * 9.81 / 4.0 / (0.5 * 1.8);
-    let compliant = run(1000.0);
-    let rigid = run(0.0);
+    let stiff = SimOptions::default().contact_frequency;
+    for k_t in [1000.0, 0.0] {
+        let most = run(k_t, stiff);
+        assert!(
+            most < 1.5 * share,
+            "K_t = {k_t}: {most} against a share of {share}"
+        );
+    }
+    let (compliant, rigid) = (run(1000.0, 30.0), run(0.0, 30.0));
     assert!(
         compliant < 1.5 * share,
-        "{compliant} against a share of {share}"
+        "soft contacts: {compliant} against {share}"
     );
     assert!(
         rigid > compliant + 0.1,
-        "rigid {rigid}, compliant {compliant}"
+        "soft contacts: rigid {rigid}, compliant {compliant}"
     );
 }

@@ -66,6 +66,10 @@ pub struct SimArgs {
     /// compliance (0: rigid) [default: 1000]
     #[arg(long, value_parser = super::options::non_negative)]
     pub fingertip_stiffness: Option<f64>,
+    /// The natural frequency (Hz) of the simulated contacts' constraint springs (rapier's
+    /// default 30 lets fingertips sink millimetres into the object) [default: 240]
+    #[arg(long, value_parser = super::options::positive)]
+    pub contact_frequency: Option<f64>,
 }
 
 /// A grasp that cannot hold the weight is still executed, every finger pressing with this (N).
@@ -96,6 +100,9 @@ impl SimArgs {
             tangential_stiffness: self
                 .fingertip_stiffness
                 .unwrap_or(SimOptions::default().tangential_stiffness),
+            contact_frequency: self
+                .contact_frequency
+                .unwrap_or(SimOptions::default().contact_frequency),
             ..SimOptions::default()
         };
         let o = simulate_plan(mesh, plan, hand, &set_points, &sim)?;
@@ -107,6 +114,7 @@ impl SimArgs {
             "friction_use": o.friction_use, "whole_hand": self.whole_hand,
             "steps": o.steps, "simulated_s": o.time_s, "mass_kg": sim.mass, "mu": sim.mu,
             "fingertip_stiffness_n_per_m": sim.tangential_stiffness,
+            "contact_frequency_hz": sim.contact_frequency,
         }))
     }
 }
