@@ -70,9 +70,10 @@ pub struct GripOptions {
     pub friction_safety: f64,
     /// The smallest normal force of any contact (N): every finger keeps touching, and presses
     /// hard enough that its friction resists the object pivoting about the other contacts
-    /// (point contacts have no torsional friction). Over the corpus in simulation (640x480, 3
-    /// and 4 fingers, 0.1 kg) 57 of 104 grasps held with 0.1 N, 60 with 2, 62 with 2.5, 61 with
-    /// 3; the rotations past 15° in the lift had come with a finger pressing 0.3 N.
+    /// (point contacts have no torsional friction) and the shake's loads on it. Over the corpus
+    /// in simulation (640x480, 3 and 4 fingers, 0.1 kg, 240 Hz contacts) 75 of 104 grasps held
+    /// with 1 N, 81 with 2.5, 84 with 4, 87 with 5 and 6, 82 with 8 (harder presses push more
+    /// objects away while closing).
     pub min_normal: f64,
     /// The largest normal force a finger can press with (N): a grasp that needs more does not
     /// hold.
@@ -88,7 +89,7 @@ impl Default for GripOptions {
             mass: 0.1,
             mu: 0.5,
             friction_safety: 2.0,
-            min_normal: 2.5,
+            min_normal: 5.0,
             max_normal: 20.0,
             disturbance: Some(Disturbance::default()),
         }

@@ -84,13 +84,14 @@ fn a_pinch_holds_the_weight_but_not_a_twist_about_its_axis() {
     assert!(!g.margin);
     let expected = 0.1 * GRAVITY / (2.0 * 0.5 / opts.friction_safety);
     assert!((g.max_normal - expected).abs() < 1e-5, "{g:?}");
-    // with the default floor of 2.5 N every finger presses at least that
+    // with the default floor every finger presses at least that
+    let least = GripOptions::default().min_normal;
     let floor = grip_forces(&p, &v, &Vec3::zeros(), 0.03, &GripOptions::default()).unwrap();
     assert!(
-        expected < 2.5 && (floor.max_normal - 2.5).abs() < 1e-5,
+        expected < least && (floor.max_normal - least).abs() < 1e-5,
         "{floor:?}"
     );
-    assert!(floor.set_points.iter().all(|&c| c >= 2.5 - 1e-7));
+    assert!(floor.set_points.iter().all(|&c| c >= least - 1e-7));
 }
 
 #[test]
