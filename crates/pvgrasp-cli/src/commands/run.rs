@@ -72,9 +72,6 @@ pub struct SimArgs {
     pub contact_frequency: Option<f64>,
 }
 
-/// A grasp that cannot hold the weight is still executed, every finger pressing with this (N).
-const FALLBACK_GRIP_FORCE: f64 = 1.0;
-
 impl SimArgs {
     /// Simulates `plan` on `mesh`, pressing with the set-points of `grip` (its grip forces,
     /// when it has any), and returns grasp.json's `simulation` block.
@@ -90,7 +87,9 @@ impl SimArgs {
         let (set_points, source) = match (self.grip_force, grip) {
             (Some(f), _) => (vec![f; n], "fixed"),
             (None, Some(g)) => (g.set_points.clone(), "grip"),
-            (None, None) => (vec![FALLBACK_GRIP_FORCE; n], "fallback"),
+            // a grasp that cannot hold the weight is still executed, every finger pressing
+            // with the grip's floor
+            (None, None) => (vec![opts.grip.min_normal; n], "fallback"),
         };
         let sim = SimOptions {
             mass: opts.grip.mass,

@@ -89,6 +89,23 @@ mod measure_or_none {
     }
 }
 
+/// |ε| below this: the origin lies on the wrench hull's boundary (a plateau of one-contact
+/// moves; see `on_boundary`).
+const ON_BOUNDARY: f64 = 1e-9;
+
+/// A grasp whose origin lies on the hull's boundary, ranked by `wide`, its ε with cones twice
+/// as wide: mapped into (−ON_BOUNDARY, ON_BOUNDARY), rising with it, so that it ranks below
+/// every grasp inside the hull and above every one outside. (Three contacts of which two lie
+/// nearly antipodal keep the origin on a facet for every one-contact move: the corpus teddy
+/// with three fingers had nowhere to climb.)
+fn on_boundary(wide: f64) -> f64 {
+    if wide.is_finite() {
+        0.999 * ON_BOUNDARY * (wide / 0.1).tanh()
+    } else {
+        -0.999 * ON_BOUNDARY
+    }
+}
+
 /// The spacing of the via points along a move (m).
 const TRAIL_SPACING: f64 = 2e-3;
 
@@ -111,12 +128,27 @@ impl Planner<'_> {
             return 0;
         };
         let (c_m, rho) = self.center_of_mass(snap);
-        let value_of = |p: &[Vec3], n: &[Vec3]| match measure {
-            // where ε is 0 (the origin outside the wrench hull), how far outside it is
-            Measure::Q3 => cone_wrenches(p, n, &c_m, rho, &ascent.quality)
+        let wide = QualityOptions {
+            mu: 2.0 * ascent.quality.mu,
+            ..ascent.quality
+        };
+        let epsilon_at = |p: &[Vec3], n: &[Vec3], q: &QualityOptions| {
+            cone_wrenches(p, n, &c_m, rho, q)
                 .ok()
                 .and_then(|w| signed_epsilon(&w))
-                .unwrap_or(f64::NEG_INFINITY),
+                .unwrap_or(f64::NEG_INFINITY)
+        };
+        let value_of = |p: &[Vec3], n: &[Vec3]| match measure {
+            // where ε is 0 (the origin outside the wrench hull), how far outside it is; on the
+            // hull's boundary, ε with cones twice as wide
+            Measure::Q3 => {
+                let e = epsilon_at(p, n, &ascent.quality);
+                if e.abs() < ON_BOUNDARY {
+                    on_boundary(epsilon_at(p, n, &wide))
+                } else {
+                    e
+                }
+            }
             _ => measure
                 .evaluate(p, n, &c_m, rho, &ascent.quality)
                 .unwrap_or(0.0),
