@@ -20,6 +20,12 @@
 //! (a force loop left running has no stiffness left against a load that pushes the object
 //! between opposed fingers: the object walked out of the grasp in the shake).
 //!
+//! A finger that has not met the object when the closing ends (the true surface lies inside the
+//! reconstructed one there) goes on toward it, the object still held where it rests, until every
+//! finger touches (at most `touch_time`): released with a finger short of it, the others pushed
+//! the object away before it arrived (over the corpus, 640x480, 3 and 4 fingers: 92 of 104
+//! grasps held with the touch, 89 without).
+//!
 //! The object stays where it rests until the fingers have closed on it (then it is free): the
 //! corpus's meshes rest on z = 0 but not all in a stable pose (the built-in teddy stands on
 //! its two feet and falls over by itself), and the plan was made for the pose they rest in.
@@ -68,11 +74,16 @@ pub struct SimOptions {
     /// the corpus (640x480, 3 and 4 fingers) 62 of 104 grasps held; at 240 Hz they sink
     /// 0.04–0.25 mm, and 81 held (81 with 480 and 1000 Hz too, 73 with 60, 80 with 120).
     pub contact_frequency: f64,
-    /// The force loop's time constant (s) during the squeeze.
+    /// The force loop's time constant (s) during the squeeze. Over the corpus (as above): 92 of
+    /// 104 grasps held with 0.1 s, 91 with 0.075 and 0.15, 90 with 0.05, 89 with 0.025 (a faster
+    /// loop presses the fingers in faster than the object settles between them).
     pub force_time: f64,
     /// The planned approach and closing are compressed to at most these (s).
     pub approach_time: f64,
     pub closing_time: f64,
+    /// How long a finger that has not met the object at the end of the closing may go on
+    /// toward it, the object still where it rests (s).
+    pub touch_time: f64,
     /// How long the fingers press before the lift (s).
     pub squeeze_time: f64,
     /// Lift height (m) and time (s), the shake, and the hold after it (s).
@@ -105,9 +116,10 @@ impl Default for SimOptions {
             tip_mass: 0.05,
             tangential_stiffness: 1000.0,
             contact_frequency: 240.0,
-            force_time: 0.05,
+            force_time: 0.1,
             approach_time: 2.0,
             closing_time: 2.0,
+            touch_time: 0.5,
             squeeze_time: 0.5,
             lift_height: 0.1,
             lift_time: 1.0,
@@ -244,10 +256,11 @@ pub fn simulate(
     // as to press no harder than its set-point (a guarded move)
     let t_close = path.duration();
     let mut depth = vec![0.0; n];
+    let mut forces = vec![0.0; n];
     while (run.steps as f64) * opts.dt < t_close {
         let t = (run.steps + 1) as f64 * opts.dt;
         let links = opts.whole_hand.then(|| path.links_at(t));
-        let forces = run.step(
+        forces = run.step(
             &mut scene,
             &path.fingertips_at(t),
             &press,
@@ -261,20 +274,33 @@ pub fn simulate(
             }
         }
     }
-    // squeeze: the springs press past the contacts, the depth following the force set-points;
-    // the object is free from now on
-    scene.release_object();
     let closed_links = path.links_at(t_close);
     let bases: Vec<Vector3<f64>> = (0..n)
         .map(|i| closure.contacts[i] + closure.normals[i] * path.fingertip_radius)
         .collect();
+    // touch: the object still where it rests, a finger that has not met it (the true surface
+    // lies inside the reconstructed one there) goes on along its pressing direction, its depth
+    // following its set-point, until every finger touches or `touch_time` has passed
+    let links = opts.whole_hand.then_some(&closed_links[..]);
+    let touch_steps = (opts.touch_time / opts.dt).round() as usize;
+    for _ in 0..touch_steps {
+        if forces.iter().all(|&f| f > 0.0) {
+            break;
+        }
+        forces = run.step(&mut scene, &bases, &press, &depth, links);
+        for (i, d) in depth.iter_mut().enumerate() {
+            track_force(d, forces[i], closure.set_points[i], opts);
+        }
+    }
+    // squeeze: the springs press past the contacts, the depth following the force set-points;
+    // the object is free from now on
+    scene.release_object();
     for (d, f) in depth.iter_mut().zip(&closure.set_points) {
         // a finger not yet touching starts pressing as if its contact were where planned
         if *d == 0.0 {
             *d = f / opts.stiffness;
         }
     }
-    let links = opts.whole_hand.then_some(&closed_links[..]);
     let mut fingers = Fingers {
         bases: &bases,
         press: &press,

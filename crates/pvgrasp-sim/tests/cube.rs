@@ -221,3 +221,40 @@ fn compliant_fingertips_share_the_weight_and_rigid_ones_on_soft_contacts_lock_in
         "soft contacts: rigid {rigid}, compliant {compliant}"
     );
 }
+
+/// Three fingers 120° apart round a puck, one planned 25 mm outside its rim (the
+/// reconstruction larger there than the object): that finger goes on toward it after the
+/// closing, the puck still where it rests, until it touches; released with that finger short of
+/// it, the other two push the puck across the table.
+#[test]
+fn a_finger_short_of_the_object_touches_it_before_the_object_is_let_go() {
+    let (r, h) = (0.04, 0.04);
+    let puck = pvgrasp::mesh::builtin::cylinder(r, h, 64);
+    let (mut contacts, normals): (Vec<_>, Vec<_>) = (0..3)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 3.0;
+            let n = Vector3::new(a.cos(), a.sin(), 0.0);
+            (Vector3::new(0.0, 0.0, h / 2.0) + n * r, n)
+        })
+        .unzip();
+    contacts[0] += normals[0] * 0.025;
+    let path = straight_in(&contacts, &normals);
+    let closure = Closure {
+        contacts,
+        normals,
+        set_points: vec![4.0; 3],
+    };
+    let run = |touch_time: f64| {
+        let opts = SimOptions {
+            touch_time,
+            ..SimOptions::default()
+        };
+        let o = simulate(&puck, &path, &closure, &opts).unwrap();
+        eprintln!("touch {touch_time} s: {o:?}");
+        o
+    };
+    let touched = run(SimOptions::default().touch_time);
+    assert!(touched.success, "{touched:?}");
+    let short = run(0.0);
+    assert_eq!(short.phase, Phase::Closing, "{short:?}");
+}
