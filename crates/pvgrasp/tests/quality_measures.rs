@@ -318,3 +318,45 @@ fn degenerate_grasps_give_zero_or_an_error_never_nan() {
     assert_eq!((q.q1, q.q2), (0.0, 0.0));
     assert!(q.q3.is_finite());
 }
+
+/// The bound the quality ascent ranks its candidates by: the wrenches' support function at its
+/// least over any unit directions — the 62 fixed ones, or the facet normals of another grasp's
+/// hull (the ascent's: the grasp before one contact moves) — is never below Q3 where Q3 > 0,
+/// and over the grasp's own facet normals it is Q3 itself.
+#[test]
+fn the_support_bound_over_any_directions_is_never_below_q3() {
+    use pvgrasp::quality::hull::convex_hull;
+    use pvgrasp::quality::{bound_directions, cone_wrenches, epsilon, support_bound};
+    let mut rng = SplitMix64::new(17);
+    let opts = QualityOptions::default();
+    let (rho, mut checked) = (0.07, 0);
+    for trial in 0..40 {
+        let (p, n, c) = random_grasp(&mut rng, 3 + trial % 2);
+        let w = cone_wrenches(&p, &n, &c, rho, &opts).unwrap();
+        let q3 = epsilon(&w);
+        if q3 <= 0.0 {
+            continue;
+        }
+        checked += 1;
+        let own: Vec<[f64; 6]> = convex_hull(&w).unwrap().iter().map(|f| f.normal).collect();
+        assert!((support_bound(&w, &own) - q3).abs() < 1e-9, "{trial}");
+        assert!(
+            support_bound(&w, &bound_directions()) >= q3 - 1e-12,
+            "{trial}"
+        );
+        // the same grasp with its first contact moved 5 mm and its normal tilted: bounded by
+        // the first grasp's facet normals
+        let mut p2 = p.clone();
+        let mut n2 = n.clone();
+        p2[0] += Vec3::new(0.003, -0.004, 0.0);
+        n2[0] = (n2[0] + Vec3::new(0.0, 0.1, 0.05)).normalize();
+        let w2 = cone_wrenches(&p2, &n2, &c, rho, &opts).unwrap();
+        let bound = support_bound(&w2, &own);
+        assert!(
+            bound >= epsilon(&w2) - 1e-12,
+            "{trial}: {bound} < {}",
+            epsilon(&w2)
+        );
+    }
+    assert!(checked >= 5, "only {checked} grasps in force closure");
+}
