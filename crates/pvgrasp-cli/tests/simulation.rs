@@ -173,6 +173,11 @@ fn eval_runs_a_folder_and_its_shards_merge_into_the_same_result() {
         let mean = r["reconstruction"]["mean_mm"].as_f64().unwrap();
         assert!(mean > 0.0 && mean < 10.0, "{mean}");
         assert!(r["simulation"]["phase"].is_string());
+        // a lost grasp says why, a held one has nothing to explain
+        let held = r["simulation"]["success"] == Value::Bool(true);
+        let cause = r["simulation"]["cause"].as_str();
+        assert_eq!(cause.is_none(), held, "{r}");
+        assert!(cause.is_none_or(|c| !c.is_empty()), "{r}");
     }
     let held = rows
         .iter()

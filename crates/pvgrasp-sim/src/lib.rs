@@ -37,10 +37,12 @@
 //! rapier's `enhanced-determinism` feature: it turns on libm arithmetic in parry3d-f64 for the
 //! whole build, which moved the planner's surface queries enough to change a corpus grasp.)
 
+pub mod failure;
 pub mod motion;
 pub mod path;
 pub mod scene;
 
+use failure::Failure;
 use motion::{HandMotion, Shake};
 use nalgebra::Vector3;
 use path::HandPath;
@@ -187,6 +189,11 @@ pub struct SimOutcome {
     /// times the normal force) on average over the last 0.1 s before the shake, the object
     /// held still in the air; 0 for a finger not touching, empty when it did not get there.
     pub friction_use: Vec<f64>,
+    /// Per finger, the angle between its planned normal and the true surface's where it first
+    /// pressed (degrees; `None`: it did not touch): how wrong the reconstruction's normal was.
+    pub normal_error_deg: Vec<Option<f64>>,
+    /// What the contacts were doing when the grasp was lost (`None` when it held).
+    pub failure: Option<Failure>,
     /// Steps taken and simulated time (s).
     pub steps: usize,
     pub time_s: f64,
@@ -247,6 +254,7 @@ pub fn simulate(
         steps: 0,
         peak: 0.0,
         friction_use: Vec::new(),
+        normal_error_deg: Vec::new(),
     };
     let initial = scene.object_pose();
     let center = scene.object_center();
@@ -292,6 +300,12 @@ pub fn simulate(
             track_force(d, forces[i], closure.set_points[i], opts);
         }
     }
+    run.normal_error_deg = (0..n)
+        .map(|i| {
+            let (_, v) = scene.tip_contact(i).filter(|_| forces[i] > 0.0)?;
+            Some(v.angle(&-press[i]).to_degrees())
+        })
+        .collect();
     // squeeze: the springs press past the contacts, the depth following the force set-points;
     // the object is free from now on
     scene.release_object();
@@ -323,7 +337,9 @@ pub fn simulate(
     let grasped = scene.object_pose();
     let (moved, turned) = motion_between(&initial, &grasped, &center);
     if moved > opts.max_drift || turned > opts.max_rotation_deg {
-        return Ok(run.outcome(Phase::Closing, moved, turned, squeeze_forces));
+        let turn = grasped.rotation * initial.rotation.inverse();
+        let failure = run.failure(&scene, &closure.contacts, &turn, moved);
+        return Ok(run.outcome(Phase::Closing, moved, turned, squeeze_forces, Some(failure)));
     }
     // lift, shake, hold: the hand carries the bases and links by M(t)
     scene.remove_table();
@@ -374,10 +390,12 @@ pub fn simulate(
             } else {
                 Phase::Shake
             };
-            return Ok(run.outcome(phase, worst.0, worst.1, squeeze_forces));
+            let turn = relative.rotation * grasped.rotation.inverse();
+            let failure = run.failure(&scene, &closure.contacts, &turn, worst.0);
+            return Ok(run.outcome(phase, worst.0, worst.1, squeeze_forces, Some(failure)));
         }
     }
-    Ok(run.outcome(Phase::Held, worst.0, worst.1, squeeze_forces))
+    Ok(run.outcome(Phase::Held, worst.0, worst.1, squeeze_forces, None))
 }
 
 /// The fingers at the closed grasp: their bases (m), pressing directions and links (world
@@ -464,6 +482,7 @@ struct Run<'a> {
     steps: usize,
     peak: f64,
     friction_use: Vec<f64>,
+    normal_error_deg: Vec<Option<f64>>,
 }
 
 impl Run<'_> {
@@ -492,7 +511,38 @@ impl Run<'_> {
         forces
     }
 
-    fn outcome(&self, phase: Phase, drift: f64, rotation: f64, squeeze: Vec<f64>) -> SimOutcome {
+    /// The contacts now, the object having turned by `turn` (world frame before the lift) and
+    /// moved `drift` (m) relative to the hand.
+    fn failure(
+        &self,
+        scene: &Scene,
+        contacts: &[Vector3<f64>],
+        turn: &nalgebra::UnitQuaternion<f64>,
+        drift: f64,
+    ) -> Failure {
+        let n = contacts.len();
+        Failure::new(
+            self.steps as f64 * self.opts.dt,
+            contacts,
+            (0..n).map(|i| scene.tip_force(i)).collect(),
+            (0..n)
+                .map(|i| scene.friction_use(i, self.opts.mu))
+                .collect(),
+            turn,
+            drift,
+            self.normal_error_deg.clone(),
+            self.opts.mu,
+        )
+    }
+
+    fn outcome(
+        &self,
+        phase: Phase,
+        drift: f64,
+        rotation: f64,
+        squeeze: Vec<f64>,
+        failure: Option<Failure>,
+    ) -> SimOutcome {
         SimOutcome {
             success: phase == Phase::Held,
             phase,
@@ -501,6 +551,8 @@ impl Run<'_> {
             peak_force_n: self.peak,
             squeeze_forces: squeeze,
             friction_use: self.friction_use.clone(),
+            normal_error_deg: self.normal_error_deg.clone(),
+            failure,
             set_points: self.set_points.clone(),
             steps: self.steps,
             time_s: self.steps as f64 * self.opts.dt,

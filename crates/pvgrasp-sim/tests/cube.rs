@@ -81,6 +81,16 @@ fn three_fingers_round_a_cube_hold_it_and_two_on_one_side_do_not() {
     eprintln!("good: {good:?}, set-points {:?}", grip.set_points);
     assert!(good.success, "{good:?}");
     assert!(good.drift_m < 0.01 && good.rotation_deg < 15.0);
+    assert_eq!(good.failure, None);
+    // planned on the true faces: every finger's normal where it touched is the planned one
+    assert_eq!(good.normal_error_deg.len(), 3);
+    assert!(
+        good.normal_error_deg
+            .iter()
+            .all(|e| e.is_some_and(|e| e < 1.0)),
+        "{:?}",
+        good.normal_error_deg
+    );
     // the force loop brings each finger's normal force to its set-point
     for (f, s) in good.squeeze_forces.iter().zip(&grip.set_points) {
         assert!(
@@ -110,6 +120,10 @@ fn three_fingers_round_a_cube_hold_it_and_two_on_one_side_do_not() {
     eprintln!("bad: {bad:?}");
     assert!(!bad.success, "{bad:?}");
     assert_ne!(bad.phase, Phase::Held);
+    // the failure says how the cube went: it moved or turned past the thresholds
+    let why = bad.failure.as_ref().expect("a lost grasp has a failure");
+    assert!(why.drift_m > 0.01 || why.turn_deg > 15.0, "{why:?}");
+    assert!(!why.cause().is_empty());
 }
 
 #[test]

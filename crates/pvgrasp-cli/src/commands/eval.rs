@@ -292,7 +292,8 @@ fn evaluate(
                 "quality": {"q1": g["quality"]["q1"], "q2": g["quality"]["q2"], "q3": g["quality"]["q3"]},
                 "grip": {"holds": g["grip"]["holds"], "max_normal_n": g["grip"]["max_normal_n"]},
                 "simulation": {"success": s["success"], "phase": s["phase"], "drift_m": s["drift_m"],
-                               "rotation_deg": s["rotation_deg"], "peak_force_n": s["peak_force_n"]},
+                               "rotation_deg": s["rotation_deg"], "peak_force_n": s["peak_force_n"],
+                               "cause": s["failure"]["cause"]},
                 "timing_ms": {"total": total_ms, "plan": g["timing_ms"]["total"]},
                 "grasp": format!("{folder}/grasp.json"),
             })
@@ -419,6 +420,29 @@ fn markdown(eval: &Value) -> String {
             f(&r["timing_ms"]["plan"], 0),
             f(&r["timing_ms"]["total"], 0),
         ));
+    }
+    let lost: Vec<&Value> = eval["objects"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|r| r["simulation"]["cause"].is_string())
+        .collect();
+    if !lost.is_empty() {
+        out.push_str(
+            "\n| lost | fingers | phase | why (`pvgrasp_sim::failure`) |\n|---|---:|---|---|\n",
+        );
+        for r in lost {
+            out.push_str(&format!(
+                "| {} | {} | {} | {} |\n",
+                r["name"].as_str().unwrap_or("?"),
+                r["fingers"],
+                r["simulation"]["phase"].as_str().unwrap_or("-"),
+                r["simulation"]["cause"]
+                    .as_str()
+                    .unwrap_or("-")
+                    .replace('|', "/"),
+            ));
+        }
     }
     let s = &eval["summary"];
     out.push_str(&format!("\nAll: {}\n", summary_line(s)));
