@@ -191,14 +191,23 @@ fn eval_runs_a_folder_and_its_shards_merge_into_the_same_result() {
         .sum();
     assert_eq!(phases["held"].as_u64().unwrap() as usize, held);
     assert_eq!(lost as usize + held, rows.len());
+    // each cause counts lost grasps showing it: at most all of them
+    for cause in ["misjudged_normal", "pivot", "lost_contact", "sliding"] {
+        let n = whole["summary"]["causes"][cause].as_u64().unwrap();
+        assert!(n <= lost, "{cause}: {n} of {lost} lost");
+    }
     assert_eq!(whole["summary"]["by_fingers"]["3"]["objects"], 2);
     let md = std::fs::read_to_string(dir.join("whole/eval.md")).unwrap();
+    // a row per case in the main table (status ok), and one per lost grasp after it
+    let cases = |l: &&str| l.starts_with("| box") || l.starts_with("| cylinder");
     assert_eq!(
         md.lines()
-            .filter(|l| l.starts_with("| box") || l.starts_with("| cylinder"))
+            .filter(cases)
+            .filter(|l| l.contains("| ok |"))
             .count(),
         4
     );
+    assert_eq!(md.lines().filter(cases).count(), 4 + lost as usize, "{md}");
 
     let a = run(&dir.join("a"), &["--shard", "1/2"]);
     let b = run(&dir.join("b"), &["--shard", "2/2"]);

@@ -293,7 +293,9 @@ fn evaluate(
                 "grip": {"holds": g["grip"]["holds"], "max_normal_n": g["grip"]["max_normal_n"]},
                 "simulation": {"success": s["success"], "phase": s["phase"], "drift_m": s["drift_m"],
                                "rotation_deg": s["rotation_deg"], "peak_force_n": s["peak_force_n"],
-                               "cause": s["failure"]["cause"]},
+                               "cause": s["failure"]["cause"],
+                               "lost_contact": s["failure"]["lost_contact"], "sliding": s["failure"]["sliding"],
+                               "pivot": s["failure"]["pivot"], "misjudged_normals": s["failure"]["misjudged_normals"]},
                 "timing_ms": {"total": total_ms, "plan": g["timing_ms"]["total"]},
                 "grasp": format!("{folder}/grasp.json"),
             })
@@ -348,9 +350,23 @@ fn summary(rows: &[Value]) -> Value {
             .iter()
             .filter(|r| r["grip"]["holds"] == json!(false))
             .count();
+        // what the lost grasps showed (`pvgrasp_sim::failure`; one grasp may show several)
+        let showing = |key: &str| {
+            planned
+                .iter()
+                .filter(|r| {
+                    let v = &r["simulation"][key];
+                    v.as_array().is_some_and(|a| !a.is_empty())
+                })
+                .count()
+        };
+        let causes = json!({
+            "misjudged_normal": showing("misjudged_normals"), "pivot": showing("pivot"),
+            "lost_contact": showing("lost_contact"), "sliding": showing("sliding"),
+        });
         json!({
             "objects": rows.len(), "planned": planned.len(), "held": held,
-            "phases": phases, "grip_cannot_hold": cannot,
+            "phases": phases, "grip_cannot_hold": cannot, "causes": causes,
             "success_rate": if planned.is_empty() { 0.0 } else { held as f64 / planned.len() as f64 },
             "median_reconstruction_mm": median(&|r| r["reconstruction"]["mean_mm"].as_f64()),
             "median_drift_mm": median(&|r| r["simulation"]["drift_m"].as_f64().map(|d| d * 1e3)),
@@ -450,6 +466,13 @@ fn markdown(eval: &Value) -> String {
         out.push_str(&format!("{n} fingers: {}\n", summary_line(t)));
     }
     out.push_str(&format!("Genus 0: {}\n", summary_line(&s["genus0"])));
+    let c = &s["causes"];
+    out.push_str(&format!(
+        "Of the lost grasps: {} met a true surface normal outside the friction cone about the \
+         planned one, {} pivoted about the line through two contacts, {} had fingers that had lost \
+         contact, {} had sliding contacts\n",
+        c["misjudged_normal"], c["pivot"], c["lost_contact"], c["sliding"]
+    ));
     out
 }
 
