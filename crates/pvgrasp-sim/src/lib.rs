@@ -61,7 +61,10 @@ pub struct SimOptions {
     /// The time step (s).
     pub dt: f64,
     /// K (N/m) and D (N s/m) of the impedance law along the pressing direction, and the
-    /// fingertips' mass (kg).
+    /// fingertips' mass (kg). The law is applied as a force and integrated explicitly, so
+    /// D dt / m must stay below 2 (`simulate` refuses more; 20 N s/m at 240 Hz with 50 g
+    /// fingertips is 1.67; over the corpus at 640x480, 92 of 104 grasps held with it, 91 with
+    /// 10, none with 40).
     pub stiffness: f64,
     pub damping: f64,
     pub tip_mass: f64,
@@ -225,6 +228,16 @@ pub fn simulate(
         return Err(SimError::Invalid(
             "the path, contacts, normals and set-points disagree on the fingers".to_string(),
         ));
+    }
+    // the impedance law is applied as a force, integrated explicitly: its damping diverges
+    // once D dt / m reaches 2 (D = 40 N s/m at 240 Hz with 50 g fingertips held nothing)
+    let damping_step = opts.damping * opts.dt / opts.tip_mass;
+    if !(opts.dt > 0.0 && opts.tip_mass > 0.0 && (0.0..2.0).contains(&damping_step)) {
+        return Err(SimError::Invalid(format!(
+            "the fingertips' damping D dt / m = {damping_step:.2} (D = {} N s/m, dt = {} s, \
+             m = {} kg) must lie in [0, 2): the impedance law would diverge",
+            opts.damping, opts.dt, opts.tip_mass
+        )));
     }
     let shape = object_shape(object, opts.vhacd_resolution).ok_or(SimError::NoShape)?;
     let no_links: Vec<Vec<Link>> = Vec::new();

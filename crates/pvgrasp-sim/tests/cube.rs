@@ -272,3 +272,17 @@ fn a_finger_short_of_the_object_touches_it_before_the_object_is_let_go() {
     let short = run(0.0);
     assert_eq!(short.phase, Phase::Closing, "{short:?}");
 }
+
+/// A damping the explicit impedance law cannot integrate (D dt / m ≥ 2) is refused, not run.
+#[test]
+fn a_damping_that_would_diverge_is_refused() {
+    let cube = cuboid(Vector3::new(SIDE, SIDE, SIDE));
+    let (closure, path) = three_round(2.0);
+    let opts = SimOptions {
+        damping: 40.0,
+        ..SimOptions::default()
+    };
+    let err = simulate(&cube, &path, &closure, &opts).unwrap_err();
+    assert!(err.to_string().contains("D dt / m"), "{err}");
+    assert!(simulate(&cube, &path, &closure, &SimOptions::default()).is_ok());
+}
