@@ -75,7 +75,7 @@ fn run_simulate_writes_balanced_grip_forces_and_the_outcome() {
     assert_eq!(sim["contact_frequency_hz"].as_f64(), Some(240.0));
     assert_eq!(sim["fingertip_stiffness_n_per_m"].as_f64(), Some(1000.0));
     let bad = dir.join("bad");
-    let (code, stdout, err) = pvgrasp(&[
+    let args = [
         "run",
         "builtin:bottle",
         "--out",
@@ -83,10 +83,8 @@ fn run_simulate_writes_balanced_grip_forces_and_the_outcome() {
         "--simulate",
         "--contact-frequency",
         "0",
-    ]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("contact-frequency"), "{err}");
-    assert!(stdout.is_empty() && !bad.exists());
+    ];
+    fails(&args, &bad, "contact-frequency");
     // scene.glb: the surface, and per finger its contact, normal, path and finger, under one
     // root node; the surface with every membrane point
     let glb = gltf::Gltf::open(out.join("scene.glb")).unwrap();

@@ -47,10 +47,12 @@ pub fn small_views(dir: &Path) -> PathBuf {
     views
 }
 
-/// Runs a failing command and checks the error contract; returns the error line.
+/// Runs a failing command and checks the error contract (exit 2, one `error:` line naming
+/// `needle`, nothing on stdout, no `out`); returns the error line.
 pub fn fails(args: &[&str], out: &Path, needle: &str) -> String {
-    let (code, _, err) = pvgrasp(args);
+    let (code, stdout, err) = pvgrasp(args);
     assert_eq!(code, 2, "exit status for {args:?}: {err}");
+    assert!(stdout.is_empty(), "stdout for {args:?}: {stdout}");
     let lines: Vec<&str> = err.lines().collect();
     assert_eq!(lines.len(), 1, "one line expected: {err}");
     assert!(lines[0].starts_with("error: "), "{err}");
