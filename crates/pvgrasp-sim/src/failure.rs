@@ -11,7 +11,7 @@
 //!   planned one than the friction cone's half-angle atan μ pushes the object sideways
 //!   whatever it presses with: the reconstruction's normal was wrong there.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// A contact force below this (N): the finger does not touch.
 pub const TOUCHING: f64 = 0.05;
@@ -27,47 +27,48 @@ pub const PIVOT_DEG: f64 = 15.0;
 pub struct Failure {
     /// When (s from the start of the simulation).
     pub time_s: f64,
+    /// The planned contacts (m, world frame before the lift).
+    pub contacts: Vec<Vector3<f64>>,
     /// Per finger, its contact force (N) and friction use (`None`: not touching).
     pub forces: Vec<f64>,
     pub friction_use: Vec<Option<f64>>,
-    /// The axis the object turned about relative to the hand (unit, world frame before the
-    /// lift), and how far (degrees).
-    pub axis: Vector3<f64>,
-    pub turn_deg: f64,
-    /// How far it moved (m).
+    /// How the object turned relative to the hand (world frame before the lift), and how far
+    /// it moved (m).
+    pub turn: UnitQuaternion<f64>,
     pub drift_m: f64,
-    /// The two contacts the object pivoted about, if it did (see the module documentation).
-    pub pivot: Option<(usize, usize)>,
     /// Per finger, the angle between the planned normal and the true surface's where the
-    /// finger first pressed (degrees; `None`: it did not touch), and μ's cone half-angle.
+    /// finger first pressed (degrees; `None`: it did not touch).
     pub normal_error_deg: Vec<Option<f64>>,
-    pub cone_deg: f64,
+    /// μ, the friction coefficient.
+    pub mu: f64,
 }
 
 impl Failure {
-    /// The failure seen at `time_s` with contacts `contacts` (m, world frame before the lift),
-    /// per-finger `forces` (N) and `friction_use`, the object turned by `turn` (relative to the
-    /// hand, world frame before the lift) and moved `drift_m`; `normal_error_deg` and μ as in
-    /// the fields.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        time_s: f64,
-        contacts: &[Vector3<f64>],
-        forces: Vec<f64>,
-        friction_use: Vec<Option<f64>>,
-        turn: &nalgebra::UnitQuaternion<f64>,
-        drift_m: f64,
-        normal_error_deg: Vec<Option<f64>>,
-        mu: f64,
-    ) -> Self {
-        let axis = turn.axis().map_or(Vector3::z(), |a| a.into_inner());
-        let touching = |i: usize| forces[i] >= TOUCHING;
-        // the touching pair whose line is nearest the axis, if near enough
+    /// The axis the object turned about (unit; z for no turn) and how far (degrees).
+    pub fn axis(&self) -> Vector3<f64> {
+        self.turn.axis().map_or(Vector3::z(), |a| a.into_inner())
+    }
+
+    pub fn turn_deg(&self) -> f64 {
+        self.turn.angle().to_degrees()
+    }
+
+    /// μ's cone half-angle atan μ (degrees).
+    pub fn cone_deg(&self) -> f64 {
+        self.mu.atan().to_degrees()
+    }
+
+    /// The two touching contacts whose line lies nearest the turn axis, within `PIVOT_DEG`:
+    /// the object pivoted about them (see the module documentation).
+    pub fn pivot(&self) -> Option<(usize, usize)> {
+        let axis = self.axis();
+        let touching = |i: usize| self.forces[i] >= TOUCHING;
+        let c = &self.contacts;
         let mut pivot = None;
         let mut nearest = PIVOT_DEG;
-        for a in 0..contacts.len() {
-            for b in a + 1..contacts.len() {
-                let Some(line) = (contacts[b] - contacts[a]).try_normalize(1e-9) else {
+        for a in 0..c.len() {
+            for b in a + 1..c.len() {
+                let Some(line) = (c[b] - c[a]).try_normalize(1e-9) else {
                     continue;
                 };
                 let angle = line.angle(&axis).to_degrees();
@@ -78,17 +79,7 @@ impl Failure {
                 }
             }
         }
-        Self {
-            time_s,
-            forces,
-            friction_use,
-            axis,
-            turn_deg: turn.angle().to_degrees(),
-            drift_m,
-            pivot,
-            normal_error_deg,
-            cone_deg: mu.atan().to_degrees(),
-        }
+        pivot
     }
 
     /// The fingers that no longer touch.
@@ -109,7 +100,7 @@ impl Failure {
     /// one.
     pub fn misjudged_normals(&self) -> Vec<usize> {
         (0..self.normal_error_deg.len())
-            .filter(|&i| self.normal_error_deg[i].is_some_and(|e| e > self.cone_deg))
+            .filter(|&i| self.normal_error_deg[i].is_some_and(|e| e > self.cone_deg()))
             .collect()
     }
 
@@ -124,15 +115,15 @@ impl Failure {
                 .join(", ")
         };
         let fingers = |v: &[usize]| if v.len() == 1 { "finger" } else { "fingers" };
-        let mut parts = vec![match self.pivot {
+        let mut parts = vec![match self.pivot() {
             Some((a, b)) => format!(
                 "turned {:.1}° about the line through contacts {a} and {b}",
-                self.turn_deg
+                self.turn_deg()
             ),
             None => format!(
                 "moved {:.1} mm and turned {:.1}°",
                 self.drift_m * 1e3,
-                self.turn_deg
+                self.turn_deg()
             ),
         }];
         let lost = self.lost_contact();
@@ -152,7 +143,7 @@ impl Failure {
             if let Some(e) = self.normal_error_deg[i] {
                 parts.push(format!(
                     "finger {i}'s true normal {e:.1}° off the planned one (cone {:.1}°)",
-                    self.cone_deg
+                    self.cone_deg()
                 ));
             }
         }
@@ -163,7 +154,6 @@ impl Failure {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::UnitQuaternion;
 
     /// Four contacts round the z axis; the object turned 16° about x, the line through
     /// contacts 0 and 2, and fingers 1 and 3 no longer touch.
@@ -175,18 +165,17 @@ mod tests {
                 Vector3::new(a.cos(), a.sin(), 0.0) * 0.04
             })
             .collect();
-        let turn = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 16f64.to_radians());
-        let f = Failure::new(
-            1.5,
-            &contacts,
-            vec![5.0, 0.0, 4.0, 0.01],
-            vec![Some(0.97), None, Some(0.4), None],
-            &turn,
-            0.004,
-            vec![Some(5.0), Some(40.0), Some(10.0), None],
-            0.5,
-        );
-        assert_eq!(f.pivot, Some((0, 2)));
+        let f = Failure {
+            time_s: 1.5,
+            contacts: contacts.clone(),
+            forces: vec![5.0, 0.0, 4.0, 0.01],
+            friction_use: vec![Some(0.97), None, Some(0.4), None],
+            turn: UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 16f64.to_radians()),
+            drift_m: 0.004,
+            normal_error_deg: vec![Some(5.0), Some(40.0), Some(10.0), None],
+            mu: 0.5,
+        };
+        assert_eq!(f.pivot(), Some((0, 2)));
         assert_eq!(f.lost_contact(), vec![1, 3]);
         assert_eq!(f.sliding(), vec![0]);
         assert_eq!(f.misjudged_normals(), vec![1]);
@@ -196,18 +185,17 @@ mod tests {
              finger 0 slides; finger 1's true normal 40.0° off the planned one (cone 26.6°)"
         );
         // a turn about z passes near no contact line: no pivot
-        let spin = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3);
-        let g = Failure::new(
-            1.5,
-            &contacts,
-            vec![5.0; 4],
-            vec![Some(0.2); 4],
-            &spin,
-            0.012,
-            vec![None; 4],
-            0.5,
-        );
-        assert_eq!(g.pivot, None);
+        let g = Failure {
+            time_s: 1.5,
+            contacts,
+            forces: vec![5.0; 4],
+            friction_use: vec![Some(0.2); 4],
+            turn: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3),
+            drift_m: 0.012,
+            normal_error_deg: vec![None; 4],
+            mu: 0.5,
+        };
+        assert_eq!(g.pivot(), None);
         assert!(
             g.cause().starts_with("moved 12.0 mm and turned 17.2°"),
             "{}",

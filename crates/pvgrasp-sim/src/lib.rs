@@ -534,18 +534,18 @@ impl Run<'_> {
         drift: f64,
     ) -> Failure {
         let n = contacts.len();
-        Failure::new(
-            self.steps as f64 * self.opts.dt,
-            contacts,
-            (0..n).map(|i| scene.tip_force(i)).collect(),
-            (0..n)
+        Failure {
+            time_s: self.steps as f64 * self.opts.dt,
+            contacts: contacts.to_vec(),
+            forces: (0..n).map(|i| scene.tip_force(i)).collect(),
+            friction_use: (0..n)
                 .map(|i| scene.friction_use(i, self.opts.mu))
                 .collect(),
-            turn,
-            drift,
-            self.normal_error_deg.clone(),
-            self.opts.mu,
-        )
+            turn: *turn,
+            drift_m: drift,
+            normal_error_deg: self.normal_error_deg.clone(),
+            mu: self.opts.mu,
+        }
     }
 
     fn outcome(

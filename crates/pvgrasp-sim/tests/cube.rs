@@ -122,7 +122,7 @@ fn three_fingers_round_a_cube_hold_it_and_two_on_one_side_do_not() {
     assert_ne!(bad.phase, Phase::Held);
     // the failure says how the cube went: it moved or turned past the thresholds
     let why = bad.failure.as_ref().expect("a lost grasp has a failure");
-    assert!(why.drift_m > 0.01 || why.turn_deg > 15.0, "{why:?}");
+    assert!(why.drift_m > 0.01 || why.turn_deg() > 15.0, "{why:?}");
     assert!(!why.cause().is_empty());
 }
 

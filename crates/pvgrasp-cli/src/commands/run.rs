@@ -117,7 +117,7 @@ impl SimArgs {
             "normal_error_deg": o.normal_error_deg,
             "failure": o.failure.as_ref().map(|f| json!({
                 "time_s": f.time_s, "forces_n": f.forces, "friction_use": f.friction_use,
-                "turn_axis": f.axis.as_slice(), "turn_deg": f.turn_deg, "pivot": f.pivot,
+                "turn_axis": f.axis().as_slice(), "turn_deg": f.turn_deg(), "pivot": f.pivot(),
                 "lost_contact": f.lost_contact(), "sliding": f.sliding(),
                 "misjudged_normals": f.misjudged_normals(), "cause": f.cause(),
             })),
@@ -229,10 +229,13 @@ pub fn run(args: Args) -> Result<()> {
         .with_context(|| mesh_arg.to_string())?;
     staged.commit()?;
     let simulated = match grasp.get("simulation") {
-        Some(s) => match s["failure"]["cause"].as_str() {
-            Some(why) => format!(" simulated: {} ({why})", s["phase"].as_str().unwrap_or("?")),
-            None => format!(" simulated: {}", s["phase"].as_str().unwrap_or("?")),
-        },
+        Some(s) => {
+            let phase = s["phase"].as_str().unwrap_or("?");
+            match s["failure"]["cause"].as_str() {
+                Some(why) => format!(" simulated: {phase} ({why})"),
+                None => format!(" simulated: {phase}"),
+            }
+        }
         None => String::new(),
     };
     crate::output::status(format_args!(
