@@ -222,6 +222,9 @@ impl Planner<'_> {
             } else {
                 Vec::new()
             };
+            // the current grasp with contact i moved to grid point k
+            let moved_to =
+                |i: usize, k: usize| moved(&current, i, snap.positions[k], snap.normals[k]);
             let mut pending: Vec<Candidate> = tried
                 .into_iter()
                 .filter_map(|(i, k)| {
@@ -231,7 +234,7 @@ impl Planner<'_> {
                     {
                         return None;
                     }
-                    let (contacts, normals) = moved(&current, i, p, v);
+                    let (contacts, normals) = moved_to(i, k);
                     if !keeps_order(&contacts, &c_m, &approach)
                         || (through_center && plane_distance(&contacts) > plane_limit)
                     {
@@ -250,18 +253,13 @@ impl Planner<'_> {
                     })
                 })
                 .collect();
-            let mut better = std::iter::from_fn(|| loop {
+            let better = std::iter::from_fn(|| loop {
                 let best = (0..pending.len()).max_by(|&a, &b| rank(&pending[a], &pending[b]))?;
                 let mut c = pending.swap_remove(best);
                 if c.exact {
                     return Some(c);
                 }
-                let (contacts, normals) = moved(
-                    &current,
-                    c.contact,
-                    snap.positions[c.point],
-                    snap.normals[c.point],
-                );
+                let (contacts, normals) = moved_to(c.contact, c.point);
                 c.value = value_of(&contacts, &normals);
                 c.exact = true;
                 if improves(c.value) {
@@ -269,13 +267,8 @@ impl Planner<'_> {
                 }
             });
             let mut taken = None;
-            for c in better.by_ref() {
-                let (contacts, normals) = moved(
-                    &current,
-                    c.contact,
-                    snap.positions[c.point],
-                    snap.normals[c.point],
-                );
+            for c in better {
+                let (contacts, normals) = moved_to(c.contact, c.point);
                 let saved = self.points.clone();
                 self.points[c.contact] = c.point;
                 let trial = self.evaluate_at(snap, contacts, normals);
