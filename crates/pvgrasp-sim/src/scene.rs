@@ -12,8 +12,8 @@
 //! four fingers round a puck held its weight with twice the friction the weight needs, each
 //! contact halfway to the edge of its cone before the shake; with K_t = 1000 N/m each carried
 //! its quarter of the weight (with the stiff contacts used now, rigid ones do too, but over
-//! the corpus K_t = 1000 still holds the most grasps: `SimOptions::tangential_stiffness`). The spring's rest point is how far past the base
-//! the fingertip should be (`depth`). (Rapier's joint motor in place of the applied force let
+//! the corpus K_t = 1000 still holds the most grasps: `SimOptions::tangential_stiffness`).
+//! The spring's rest point is how far past the base the fingertip should be (`depth`). (Rapier's joint motor in place of the applied force let
 //! the fingertips sink millimetre by millimetre into the object, the soft motor and contact
 //! constraints giving way to each other, and the grip fell to half its set-point.)
 //!
@@ -149,15 +149,15 @@ impl Scene {
     pub fn new(spec: &SceneSpec) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -pvgrasp::grip::GRAVITY);
-        world.integration_parameters.dt = spec.dt;
+        let p = &mut world.integration_parameters;
+        p.dt = spec.dt;
         // hand-sized objects: rapier's tolerances in centimetres, and one friction constraint
         // per contact point (with the defaults, metres and one per manifold, a cylinder
         // standing on the table walked 16 mm in 3 s by itself)
-        world.integration_parameters.length_unit = 0.01;
-        world.integration_parameters.friction_model = FrictionModel::Coulomb;
+        p.length_unit = 0.01;
+        p.friction_model = FrictionModel::Coulomb;
         // stiff contacts: at rapier's 30 Hz a fingertip pressing a few newtons sank millimetres
         // into the object (`SimOptions::contact_frequency`)
-        let p = &mut world.integration_parameters;
         p.contact_softness.natural_frequency = spec.contact_frequency;
         p.static_contact_softness.natural_frequency = 2.0 * spec.contact_frequency;
         let groups = |member: Group, filter: Group| {
