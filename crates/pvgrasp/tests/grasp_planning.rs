@@ -241,8 +241,8 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
     });
     // with the paper's planner all 100; the quality ascent (on by default) takes a few grasps
     // onto parts of the reconstruction that bridge a concavity of the true surface, where the
-    // fingertips hover farther than δ_f + 2 mm from it (1 of 100 now, random_020 with 3
-    // fingers; 3 before the ascent's plateau ranking changed which grasps it climbs to)
+    // fingertips hover farther than δ_f + 2 mm from it (none of 100 now; 1 with the one-ring
+    // climb, 3 before the ascent's plateau ranking changed which grasps it climbs to)
     assert!(departing.len() <= 2, "{departing:?}");
     // a joint stepping more than 0.25 rad between two samples: the finger changed branch
     let jumps = failing(

@@ -121,6 +121,28 @@ impl Grid {
         }
     }
 
+    /// The points `r` rings out from point `k`: those whose fewest steps from `k` through
+    /// `ring`s is `r` (`r` = 1: `ring(k)`; `r` = 0: `k`), in increasing index order.
+    pub fn ring_at(&self, k: usize, r: usize) -> Vec<usize> {
+        let mut seen = vec![false; self.len()];
+        seen[k] = true;
+        let mut layer = vec![k];
+        for _ in 0..r {
+            let mut next = Vec::new();
+            for &a in &layer {
+                for b in self.ring(a) {
+                    if !seen[b] {
+                        seen[b] = true;
+                        next.push(b);
+                    }
+                }
+            }
+            layer = next;
+        }
+        layer.sort_unstable();
+        layer
+    }
+
     /// The triangles of the closed surface (poles as fans), wound outward.
     pub fn triangles(&self) -> &[[u32; 3]] {
         &self.triangles
@@ -168,5 +190,30 @@ mod tests {
             6
         );
         assert_eq!(g.ring(0).len(), 39);
+        // the rings out from an inner point are the squares around it, 8 r points each, and
+        // together with it fill the (2 r + 1)² square
+        let k = g.index(GridPoint::Grid { i: 5, j: 10 }).unwrap();
+        let mut ring_one = g.ring(k);
+        ring_one.sort_unstable();
+        assert_eq!(g.ring_at(k, 1), ring_one);
+        assert_eq!(g.ring_at(k, 0), vec![k]);
+        let mut all = Vec::new();
+        for r in 0..=3 {
+            let ring = g.ring_at(k, r);
+            assert_eq!(ring.len(), if r == 0 { 1 } else { 8 * r });
+            all.extend(ring);
+        }
+        all.sort_unstable();
+        all.dedup();
+        assert_eq!(all.len(), 49);
+        for dj in -3i64..=3 {
+            for di in -3i64..=3 {
+                let p = GridPoint::Grid {
+                    i: (5 + di) as usize,
+                    j: (10 + dj) as usize,
+                };
+                assert!(all.contains(&g.index(p).unwrap()));
+            }
+        }
     }
 }

@@ -145,6 +145,19 @@ impl Snapshot {
     pub fn mesh(&self) -> Mesh {
         Mesh::single(self.positions.clone(), self.grid.triangles().to_vec())
     }
+
+    /// The crease at point `k`: the largest angle (rad) between its normal and the normals of
+    /// the points of its ring (`Grid::ring`). Large where the membrane folds over a ridge of
+    /// the visual hull or crumples in a concavity it bridges — where its normal says little
+    /// about the object's.
+    pub fn crease_angle(&self, k: usize) -> f64 {
+        let n = self.normals[k];
+        self.grid
+            .ring(k)
+            .into_iter()
+            .map(|m| n.angle(&self.normals[m]))
+            .fold(0.0, f64::max)
+    }
 }
 
 /// The membrane.

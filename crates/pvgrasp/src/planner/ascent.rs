@@ -26,12 +26,47 @@
 //! to climb; the ascent climbs the hull's smallest facet offset instead
 //! (`quality::signed_epsilon`: ε inside, minus how far outside the origin is).
 //!
+//! Two departures from a plain one-ring climb, both measured over the corpus in simulation
+//! (`pvgrasp eval ../shared/objects/objects.json`, genus-0 objects, grasps held of 50 with 3
+//! fingers / 50 with 4, at 1280x960 and at 640x480):
+//! - **Wider rings when stuck** (`max_ring`, 6): when no candidate one ring out is taken, the
+//!   points two rings out are tried, then three, up to `max_ring`; after a move the search
+//!   starts again one ring out. A hill climb on the bumpy surface of a visual hull stopped after
+//!   1–14 moves at the first local optimum. (Only the new points of each ring are measured: the
+//!   inner ones were rejected for the same grasp.)
+//! - **Creases are penalised** (`crease_threshold` 60°, `crease_penalty` 0.3 per radian): the
+//!   measure climbed is the grasp's minus `crease_penalty` times, summed over the contacts, how
+//!   far each contact's crease (`Snapshot::crease_angle`, the largest angle between its normal
+//!   and its ring's) exceeds the threshold. Where the membrane folds over a ridge of the visual
+//!   hull or crumples across a concavity its normal is no guide to the object's: of the corpus
+//!   grasps (640x480) with a contact creased by 80° or more, 6 of 15 were lost, against 6 of
+//!   the other 89.
+//!
+//! | ascent | 1280x960 | 640x480 |
+//! |---|---|---|
+//! | one ring, no penalty (before) | 40 / 42 | 44 / 44 |
+//! | one ring, creases penalised | 44 / 43 | 44 / 46 |
+//! | up to 6 rings, no penalty | 43 / 43 | 45 / 46 |
+//! | up to 2 / 3 / 4 rings, creases penalised | 43 / 43, 45 / 42, 45 / 42 | 43 / 47, 44 / 46, 44 / 47 |
+//! | **up to 6 rings, creases penalised (the defaults)** | **45 / 45** | **44 / 47** |
+//! | penalty 0.1 / 1.0 per radian | 45 / 45, 44 / 44 | 44 / 45, 45 / 48 |
+//! | threshold 50° / 70° | 45 / 41, 45 / 45 | 43 / 48, 43 / 45 |
+//!
+//! Rejected (at 1280x960, then 640x480): the crease measured over the points within 5 or 10 mm
+//! instead of the ring (6 rings, penalty 0.1: 44 / 41 and 45 / 44; 45 / 43 and 40 / 46);
+//! friction cones narrowed by half the crease instead of a penalty (one ring: 37 / 41; 38 / 41);
+//! candidates creased past 60° refused (one ring: 41 / 43; 42 / 44); wider rings as their 8
+//! compass points only (43 / 45; 44 / 46).
+//!
 //! Inside the hull the exact Q3 of every candidate (a 6-D hull each) is most of the cost, so
 //! the candidates are ranked first by an upper bound of ε — the support function of their
 //! wrenches at its least over the facet normals of the current grasp's hull, which one move
-//! barely changes — and measured exactly only while one could still come first: the same
-//! order, and the same ascent, for a fraction of the hulls (the teddy with 3 fingers on its
-//! final surface, `cargo bench --bench planner`: 23 ms → 13 ms with the paper's planner).
+//! barely changes — and measured exactly only while one could still come first, each hull
+//! given up as soon as one of its facets is known to lie no farther from the origin than the
+//! current value (`quality::epsilon_above`): the same order, and the same ascent, for a
+//! fraction of the work. The teddy with 3 fingers on its final surface (`cargo bench --bench
+//! planner`, with the paper's planner): one ring, 23 ms measuring every candidate, 13 ms with
+//! the bound; up to six rings 36 ms with the bound, 22 ms with the hulls given up early.
 //!
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
@@ -41,7 +76,8 @@ use crate::hand::fingers_collide;
 use crate::membrane::Snapshot;
 use crate::quality::hull::convex_hull;
 use crate::quality::{
-    bound_directions, cone_wrenches, signed_epsilon, support_bound, Measure, QualityOptions,
+    bound_directions, cone_wrenches, epsilon_above, signed_epsilon, support_bound, Measure,
+    QualityOptions,
 };
 use crate::Vec3;
 
@@ -57,6 +93,14 @@ pub struct Ascent {
     /// With k_cm > 0: how far the grasp plane may pass from c_m (m), or as far as it did at
     /// the start if that was farther.
     pub plane_tolerance: f64,
+    /// How many rings out a contact may move when no move one ring out improves the grasp
+    /// (1: the paper's neighbourhood of Fig. 7 only).
+    pub max_ring: usize,
+    /// The crease (`Snapshot::crease_angle`, rad) above which a contact's normal is not
+    /// trusted, and the measure's penalty per radian of crease above it at each contact
+    /// (0: none).
+    pub crease_threshold: f64,
+    pub crease_penalty: f64,
     /// The friction model of Q3 (the grasp options' `quality`, set by the pipeline).
     #[serde(skip)]
     pub quality: QualityOptions,
@@ -68,6 +112,9 @@ impl Default for Ascent {
             measure: Some(Measure::Q3),
             max_moves: 60,
             plane_tolerance: 2e-3,
+            max_ring: 6,
+            crease_threshold: 60f64.to_radians(),
+            crease_penalty: 0.3,
             quality: QualityOptions::default(),
         }
     }
@@ -174,6 +221,13 @@ impl Planner<'_> {
                 .evaluate(p, n, &c_m, rho, &ascent.quality)
                 .unwrap_or(0.0),
         };
+        // the penalty of contacts at grid points `points` for their creases
+        let crease: Vec<f64> = (0..snap.positions.len())
+            .map(|k| (snap.crease_angle(k) - ascent.crease_threshold).max(0.0))
+            .collect();
+        let penalty = |points: &[usize]| {
+            ascent.crease_penalty * points.iter().map(|&k| crease[k]).sum::<f64>()
+        };
         let wrenches = |p: &[Vec3], n: &[Vec3]| cone_wrenches(p, n, &c_m, rho, &ascent.quality);
         // the support function's least over `directions`: never below ε where the origin is
         // inside the hull (`quality::support_bound`)
@@ -198,19 +252,26 @@ impl Planner<'_> {
             .map(|c| nearest_point(&snap.positions, c))
             .collect();
         let mut current = start;
-        let mut value = value_of(&current.contacts, &current.normals);
+        let mut value = value_of(&current.contacts, &current.normals) - penalty(&at);
         let mut moves = 0;
+        // how many rings out the candidates lie: 1, then (no move there improving) farther
+        let mut reach = 1;
         while moves < ascent.max_moves {
             let tried: Vec<(usize, usize)> = (0..at.len())
-                .flat_map(|i| snap.grid.ring(at[i]).into_iter().map(move |k| (i, k)))
+                .flat_map(|i| {
+                    snap.grid
+                        .ring_at(at[i], reach)
+                        .into_iter()
+                        .map(move |k| (i, k))
+                })
                 .filter(|&(i, k)| !at.iter().enumerate().any(|(j, &a)| j != i && a == k))
                 .collect();
             // inside the hull, Q3's candidates are ranked by an upper bound of ε first and
             // measured exactly only while one could still be the best (lazily, best first:
             // the same order as measuring all, for a fraction of the hulls)
-            let improves = |q: f64| {
-                q.is_finite() && (!value.is_finite() || q > value + 1e-6 * value.abs().max(1e-9))
-            };
+            // the least value that improves on the current one
+            let floor = value + 1e-6 * value.abs().max(1e-9);
+            let improves = |q: f64| q.is_finite() && (!value.is_finite() || q > floor);
             let bounded = measure == Measure::Q3 && value > ON_BOUNDARY;
             // the facets' normals of the hull at the current grasp: a move of one contact
             // leaves the others' wrenches, so its least support over them is a close bound
@@ -225,6 +286,11 @@ impl Planner<'_> {
             // the current grasp with contact i moved to grid point k
             let moved_to =
                 |i: usize, k: usize| moved(&current, i, snap.positions[k], snap.normals[k]);
+            let penalty_moved = |i: usize, k: usize| {
+                let mut points = at.clone();
+                points[i] = k;
+                penalty(&points)
+            };
             let mut pending: Vec<Candidate> = tried
                 .into_iter()
                 .filter_map(|(i, k)| {
@@ -244,7 +310,7 @@ impl Planner<'_> {
                         upper_bound(&contacts, &normals, &directions)
                     } else {
                         value_of(&contacts, &normals)
-                    };
+                    } - penalty_moved(i, k);
                     improves(value).then_some(Candidate {
                         contact: i,
                         point: k,
@@ -260,7 +326,13 @@ impl Planner<'_> {
                     return Some(c);
                 }
                 let (contacts, normals) = moved_to(c.contact, c.point);
-                c.value = value_of(&contacts, &normals);
+                let penalty = penalty_moved(c.contact, c.point);
+                // (bounded: Q3 inside the hull, where only an ε above `floor` improves)
+                c.value = wrenches(&contacts, &normals)
+                    .ok()
+                    .and_then(|w| epsilon_above(&w, floor + penalty))
+                    .unwrap_or(f64::NEG_INFINITY)
+                    - penalty;
                 c.exact = true;
                 if improves(c.value) {
                     pending.push(c);
@@ -287,8 +359,13 @@ impl Planner<'_> {
                 self.restore(&current);
             }
             let Some((c, grasp)) = taken else {
+                if reach < ascent.max_ring {
+                    reach += 1;
+                    continue;
+                }
                 break;
             };
+            reach = 1;
             // via points every TRAIL_SPACING along the move, on the surface at rest, so that
             // the trajectories follow the surface between grid points
             if let Some(q) = &rest {

@@ -38,18 +38,26 @@ fn plan_with(
     gains: Gains,
     hand_limits: bool,
 ) -> (Grasp, Termination) {
-    let (g, end, _) = plan_climbing(snap, e, fingers, gains, hand_limits, None);
+    let (g, end, _) = plan_climbing(snap, e, fingers, gains, hand_limits, climbing(None));
     (g, end)
 }
 
-/// As [`plan_with`], the ascent climbing `ascent` (`None`: off); also returns its moves.
+/// The default ascent climbing `measure` (`None`: off).
+fn climbing(measure: Option<crate::quality::Measure>) -> Ascent {
+    Ascent {
+        measure,
+        ..Ascent::default()
+    }
+}
+
+/// As [`plan_with`], with the ascent `ascent`; also returns its moves.
 fn plan_climbing(
     snap: &Snapshot,
     e: &Ellipsoid,
     fingers: &[usize],
     gains: Gains,
     hand_limits: bool,
-    ascent: Option<crate::quality::Measure>,
+    ascent: Ascent,
 ) -> (Grasp, Termination, usize) {
     let table = hand_limits.then_some([0.0, 0.0, 1.0, 0.0]);
     let hand = Hand::builtin();
@@ -77,10 +85,7 @@ fn plan_climbing(
             off
         },
         reach_tolerance: if hand_limits { 1e-3 } else { f64::INFINITY },
-        ascent: Ascent {
-            measure: ascent,
-            ..Ascent::default()
-        },
+        ascent,
         ..PlannerParams::default()
     };
     let mut p = Planner::new(&hand, &pre, snap, table, params);
@@ -294,24 +299,9 @@ fn on_an_egg_k_cm_0_takes_the_grasp_to_a_larger_section_away_from_c_m() {
 /// c_m (or no farther than the paper's grasp had it).
 #[test]
 fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() {
-    use crate::quality::{grasp_quality, Measure, QualityOptions};
+    use crate::quality::Measure;
     let (e, snap) = egg();
-    let q3 = |g: &Grasp| {
-        let rho = snap
-            .positions
-            .iter()
-            .map(|p| (p - g.center_of_mass).norm())
-            .fold(0.0, f64::max);
-        grasp_quality(
-            &g.contacts,
-            &g.normals,
-            &g.center_of_mass,
-            rho,
-            &QualityOptions::default(),
-        )
-        .unwrap()
-        .q3
-    };
+    let q3 = |g: &Grasp| q3_on(&snap, g);
     let mut climbed = 0;
     for k_cm in [1.0, 0.0] {
         let gains = Gains {
@@ -319,8 +309,10 @@ fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() 
             ..Gains::default()
         };
         let fingers = [0, 1, 2, 3];
-        let (paper, _, none) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, None);
-        let (up, _, moves) = plan_climbing(&snap, &e, &fingers, gains, false, Some(Measure::Q3));
+        let (paper, _, none) =
+            plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
+        let q3_ascent = climbing(Some(Measure::Q3));
+        let (up, _, moves) = plan_climbing(&snap, &e, &fingers, gains, false, q3_ascent);
         let (before, after) = (q3(&paper), q3(&up));
         eprintln!("egg, k_cm = {k_cm}: Q3 {before:.4} -> {after:.4} in {moves} moves");
         assert_eq!(none, 0);
@@ -343,4 +335,118 @@ fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() 
         }
     }
     assert!(climbed > 0, "the ascent moved no grasp");
+}
+
+/// Q3 of grasp `g` on `snap` (ρ the surface's largest distance from c_m).
+fn q3_on(snap: &Snapshot, g: &Grasp) -> f64 {
+    use crate::quality::{grasp_quality, QualityOptions};
+    let rho = snap
+        .positions
+        .iter()
+        .map(|p| (p - g.center_of_mass).norm())
+        .fold(0.0, f64::max);
+    grasp_quality(
+        &g.contacts,
+        &g.normals,
+        &g.center_of_mass,
+        rho,
+        &QualityOptions::default(),
+    )
+    .unwrap()
+    .q3
+}
+
+/// The ascent widens its rings only where one ring has nothing better, so that (no crease
+/// penalty) it ends no lower than the one-ring climb — on a bumpy egg, whose dimples stop a
+/// one-ring climb, higher at least once.
+#[test]
+fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
+    use crate::quality::Measure;
+    let e = ellipsoid(egg_centre(), Vec3::repeat(EGG_RADIUS));
+    let egg = onto_egg(egg_centre(), EGG_RADIUS, EGG_SKEW);
+    // bumps of ±4 mm, 11 round and 9 up
+    let snap = surface(&e, |p| {
+        let q = egg(p);
+        let d = q - egg_centre();
+        let bump =
+            1.0 + 0.1 * (11.0 * d.y.atan2(d.x)).sin() * (9.0 * (d.z / d.norm()).asin()).cos();
+        egg_centre() + d * bump
+    });
+    let plain = |max_ring: usize| Ascent {
+        max_ring,
+        crease_penalty: 0.0,
+        ..climbing(Some(Measure::Q3))
+    };
+    let mut higher = 0;
+    for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
+        for k_cm in [1.0, 0.0] {
+            let gains = Gains {
+                k_cm,
+                ..Gains::default()
+            };
+            let (one, _, m1) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, plain(1));
+            let (wide, _, m6) = plan_climbing(&snap, &e, &fingers, gains, false, plain(6));
+            let (q_one, q_wide) = (q3_on(&snap, &one), q3_on(&snap, &wide));
+            eprintln!(
+                "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} in {m1} moves of one ring, \
+                 {q_wide:.5} in {m6} up to six",
+                fingers.len()
+            );
+            assert!(
+                q_wide >= q_one,
+                "Q3 {q_wide} up to six rings < {q_one} with one"
+            );
+            higher += usize::from(q_wide > q_one);
+        }
+    }
+    assert!(higher > 0, "wider rings never got higher");
+}
+
+/// With the crease penalty the ascent leaves a contact on a crease — here the paper's contact 0
+/// on the egg, its normal turned 90° (creasing its ring too) — for a point whose normal is not
+/// creased; without it, the contact stays.
+#[test]
+fn a_creased_contact_moves_off_its_crease() {
+    use crate::quality::Measure;
+    let (e, snap) = egg();
+    let fingers = [0, 1, 2];
+    let gains = Gains::default();
+    let (paper, _, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
+    let nearest = |p: &Vec3| {
+        (0..snap.positions.len())
+            .min_by(|&a, &b| {
+                (snap.positions[a] - p)
+                    .norm()
+                    .total_cmp(&(snap.positions[b] - p).norm())
+            })
+            .unwrap()
+    };
+    let k = nearest(&paper.contacts[0]);
+    let mut creased = snap.clone();
+    let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 90f64.to_radians());
+    creased.normals[k] = turn * creased.normals[k];
+    let threshold = Ascent::default().crease_threshold;
+    let worst = |g: &Grasp| {
+        g.contacts
+            .iter()
+            .map(|c| creased.crease_angle(nearest(c)))
+            .fold(0.0, f64::max)
+    };
+    let q3 = climbing(Some(Measure::Q3));
+    let unpenalised = Ascent {
+        crease_penalty: 0.0,
+        ..q3
+    };
+    let (stay, _, _) = plan_climbing(&creased, &e, &fingers, gains.clone(), false, unpenalised);
+    let (moved, _, _) = plan_climbing(&creased, &e, &fingers, gains, false, q3);
+    let (before, after) = (worst(&stay).to_degrees(), worst(&moved).to_degrees());
+    eprintln!("the most creased contact: {before:.1}° without the penalty, {after:.1}° with it");
+    assert!(
+        worst(&stay) > threshold,
+        "the crease was left without the penalty"
+    );
+    assert!(
+        worst(&moved) <= threshold,
+        "a contact ended creased by {after:.1}°"
+    );
 }

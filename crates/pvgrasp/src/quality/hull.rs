@@ -45,6 +45,17 @@ struct Working<const D: usize> {
 
 /// The facets of the convex hull of `points` (see the module docs).
 pub fn convex_hull<const D: usize>(points: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
+    convex_hull_above(points, f64::NEG_INFINITY).map(Option::unwrap_or_default)
+}
+
+/// The facets of the convex hull of `points` when every offset is above `floor`; `None` as soon
+/// as a facet at or below it is known to be one of the hull's (no point lies above it), without
+/// building the rest: where only a hull whose least offset beats `floor` is of use (ε is the
+/// least offset, `quality::epsilon_above`), most hulls that do not are given up half built.
+pub fn convex_hull_above<const D: usize>(
+    points: &[[f64; D]],
+    floor: f64,
+) -> Result<Option<Vec<Facet<D>>>, HullError> {
     if let Some(i) = points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
         return Err(HullError::NotFinite(i));
     }
@@ -72,6 +83,15 @@ pub fn convex_hull<const D: usize>(points: &[[f64; D]]) -> Result<Vec<Facet<D>>,
     }
     let rest: Vec<usize> = (0..points.len()).filter(|i| !simplex.contains(i)).collect();
     assign(points, &mut facets, 0, &rest, eps);
+    // a facet at or below the floor that no point is above stays to the end
+    let final_low = |w: &Working<D>| {
+        w.facet.offset <= floor
+            && w.outside.is_empty()
+            && points.iter().all(|p| height(&w.facet, p) <= eps)
+    };
+    if facets.iter().any(final_low) {
+        return Ok(None);
+    }
     // facets to look at for outside points: the simplex's, then each step's new ones
     let mut pending: Vec<usize> = (0..facets.len()).collect();
     let mut stamps = Vec::new();
@@ -82,13 +102,18 @@ pub fn convex_hull<const D: usize>(points: &[[f64; D]]) -> Result<Vec<Facet<D>>,
         let apex = farthest(points, &facets[f]);
         let first_new = facets.len();
         add_point(points, &mut facets, f, apex, &interior, eps, &mut stamps);
+        if facets[first_new..].iter().any(final_low) {
+            return Ok(None);
+        }
         pending.extend(first_new..facets.len());
     }
-    Ok(facets
-        .into_iter()
-        .filter(|w| w.alive)
-        .map(|w| w.facet)
-        .collect())
+    Ok(Some(
+        facets
+            .into_iter()
+            .filter(|w| w.alive)
+            .map(|w| w.facet)
+            .collect(),
+    ))
 }
 
 /// The signed distance of `p` above facet `f`'s hyperplane.
@@ -440,6 +465,31 @@ mod tests {
             }
             assert!(ridges.values().all(|&c| c == 2));
         }
+    }
+
+    /// Given a floor, the hull is the same when its least offset is above it, and `None` when
+    /// it is not.
+    #[test]
+    fn a_hull_with_a_floor_is_the_whole_hull_above_it_and_none_below() {
+        let mut rng = SplitMix64::new(11);
+        let mut given_up = 0;
+        for _ in 0..40 {
+            let points: Vec<[f64; 6]> = (0..24)
+                .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 0.9))
+                .collect();
+            let whole = convex_hull(&points).unwrap();
+            let least = whole.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
+            for floor in [least - 1e-3, least + 1e-9, least + 0.1, f64::NEG_INFINITY] {
+                let above = convex_hull_above(&points, floor).unwrap();
+                if least > floor {
+                    assert_eq!(above.as_ref(), Some(&whole));
+                } else {
+                    assert_eq!(above, None, "least offset {least}, floor {floor}");
+                    given_up += 1;
+                }
+            }
+        }
+        assert_eq!(given_up, 80);
     }
 
     #[test]

@@ -263,7 +263,14 @@ pub fn epsilon(wrenches: &[[f64; 6]]) -> f64 {
 /// measure that goes on falling the farther a grasp is from force closure (Q3 is 0 for all of
 /// them). `None` when the wrenches span fewer than 6 dimensions.
 pub fn signed_epsilon(wrenches: &[[f64; 6]]) -> Option<f64> {
-    let facets = hull::convex_hull(wrenches).ok()?;
+    epsilon_above(wrenches, f64::NEG_INFINITY)
+}
+
+/// `signed_epsilon` when it is above `floor`; `None` when it is not (or the wrenches span fewer
+/// than 6 dimensions), found for most such grasps before their hull is complete
+/// (`hull::convex_hull_above`): for a search that only wants grasps better than one it has.
+pub fn epsilon_above(wrenches: &[[f64; 6]], floor: f64) -> Option<f64> {
+    let facets = hull::convex_hull_above(wrenches, floor).ok()??;
     Some(
         facets
             .iter()
