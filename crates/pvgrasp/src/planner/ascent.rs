@@ -255,12 +255,12 @@ impl Planner<'_> {
         let mut value = value_of(&current.contacts, &current.normals) - penalty(&at);
         let mut moves = 0;
         // how many rings out the candidates lie: 1, then (no move there improving) farther
-        let mut reach = 1;
+        let mut ring_out = 1;
         while moves < ascent.max_moves {
             let tried: Vec<(usize, usize)> = (0..at.len())
                 .flat_map(|i| {
                     snap.grid
-                        .ring_at(at[i], reach)
+                        .ring_at(at[i], ring_out)
                         .into_iter()
                         .map(move |k| (i, k))
                 })
@@ -359,13 +359,13 @@ impl Planner<'_> {
                 self.restore(&current);
             }
             let Some((c, grasp)) = taken else {
-                if reach < ascent.max_ring {
-                    reach += 1;
+                if ring_out < ascent.max_ring {
+                    ring_out += 1;
                     continue;
                 }
                 break;
             };
-            reach = 1;
+            ring_out = 1;
             // via points every TRAIL_SPACING along the move, on the surface at rest, so that
             // the trajectories follow the surface between grid points
             if let Some(q) = &rest {
