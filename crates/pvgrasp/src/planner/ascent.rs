@@ -49,8 +49,8 @@
 //! | up to 6 rings, no penalty | 43 / 43 | 45 / 46 |
 //! | up to 2 / 3 / 4 rings, creases penalised | 43 / 43, 45 / 42, 45 / 42 | 43 / 47, 44 / 46, 44 / 47 |
 //! | **up to 6 rings, creases penalised (the defaults)** | **45 / 45** | **44 / 47** |
-//! | penalty 0.1 / 1.0 per radian | 45 / 45, 44 / 44 | 44 / 45, 45 / 48 |
-//! | threshold 50° / 70° | 45 / 41, 45 / 45 | 43 / 48, 43 / 45 |
+//! | up to 6 rings, penalty 0.1 / 1.0 per radian | 45 / 45, 44 / 44 | 44 / 45, 45 / 48 |
+//! | up to 6 rings, threshold 50° / 70° | 45 / 41, 45 / 45 | 43 / 48, 43 / 45 |
 //!
 //! Rejected (at 1280x960, then 640x480): the crease measured over the points within 5 or 10 mm
 //! instead of the ring (6 rings, penalty 0.1: 44 / 41 and 45 / 44; 45 / 43 and 40 / 46);
