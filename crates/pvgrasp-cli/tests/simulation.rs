@@ -248,3 +248,42 @@ fn eval_runs_a_folder_and_its_shards_merge_into_the_same_result() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Issue 8's bar, as the issue states it: `eval` of the object corpus at the default image size
+/// completes, and over the genus-0 objects at least 90% of the planned grasps hold through the
+/// lift and the shake, with three fingers and with four (45 and 45 of 50 when written; the
+/// outcomes are deterministic, so this fails only when a change moves them).
+#[test]
+fn eval_of_the_corpus_holds_nine_in_ten_genus_0_grasps_with_three_and_with_four_fingers() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/objects");
+    let list = corpus.join("objects.json");
+    if !list.exists() {
+        eprintln!("skipping: ../shared/objects is absent");
+        return;
+    }
+    let dir = temp("eval-corpus");
+    let out = dir.join("eval");
+    let (code, _, err) = pvgrasp(&["eval", s(&list), "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    let eval = read_json(&out.join("eval.json"));
+    for fingers in [3, 4] {
+        let rows: Vec<&Value> = eval["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| r["genus0"] == true && r["fingers"] == fingers)
+            .collect();
+        let held = rows
+            .iter()
+            .filter(|r| r["simulation"]["success"] == true)
+            .count();
+        eprintln!("genus 0, {fingers} fingers: {held} of {} held", rows.len());
+        assert_eq!(rows.len(), 50, "genus-0 cases with {fingers} fingers");
+        assert!(
+            held * 10 >= rows.len() * 9,
+            "{fingers} fingers: {held} of {} genus-0 grasps held",
+            rows.len()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
