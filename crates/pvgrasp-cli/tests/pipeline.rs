@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{fails, plan, pvgrasp, s, small_views, temp};
+use common::{corpus_list, fails, plan, pvgrasp, s, small_views, temp};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -193,11 +193,11 @@ fn run_renders_then_plans_into_one_folder() {
 /// the closing (trajectory.csv's touch points); genus 1 a grasp with a warning, or a clear exit-1 explanation; never a crash.
 #[test]
 fn run_over_the_corpus() {
-    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/objects");
-    let Ok(text) = std::fs::read_to_string(corpus.join("objects.json")) else {
-        eprintln!("skipping: ../shared/objects is absent");
+    let Some(list) = corpus_list() else {
         return;
     };
+    let corpus = list.parent().unwrap().to_path_buf();
+    let text = std::fs::read_to_string(&list).unwrap();
     let list: serde_json::Value = serde_json::from_str(&text).unwrap();
     let dir = temp("run-corpus");
     let objects: Vec<(String, bool)> = list["objects"]

@@ -2,7 +2,7 @@
 //! rows and totals, and shards merged into what one run writes.
 
 mod common;
-use common::{fails, pvgrasp, read_json, s, temp};
+use common::{corpus_list, fails, pvgrasp, read_json, s, temp};
 use serde_json::Value;
 use std::path::Path;
 
@@ -255,12 +255,9 @@ fn eval_runs_a_folder_and_its_shards_merge_into_the_same_result() {
 /// outcomes are deterministic, so this fails only when a change moves them).
 #[test]
 fn eval_of_the_corpus_holds_nine_in_ten_genus_0_grasps_with_three_and_with_four_fingers() {
-    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/objects");
-    let list = corpus.join("objects.json");
-    if !list.exists() {
-        eprintln!("skipping: ../shared/objects is absent");
+    let Some(list) = corpus_list() else {
         return;
-    }
+    };
     let dir = temp("eval-corpus");
     let out = dir.join("eval");
     let (code, _, err) = pvgrasp(&["eval", s(&list), "--out", s(&out)]);

@@ -13,9 +13,10 @@
 //! contact halfway to the edge of its cone before the shake; with K_t = 1000 N/m each carried
 //! its quarter of the weight (with the stiff contacts used now, rigid ones do too, but over
 //! the corpus K_t = 1000 still holds the most grasps: `SimOptions::tangential_stiffness`).
-//! The spring's rest point is how far past the base the fingertip should be (`depth`). (Rapier's joint motor in place of the applied force let
-//! the fingertips sink millimetre by millimetre into the object, the soft motor and contact
-//! constraints giving way to each other, and the grip fell to half its set-point.)
+//! The spring's rest point is how far past the base the fingertip should be (`depth`).
+//! (Rapier's joint motor in place of the applied force let the fingertips sink millimetre by
+//! millimetre into the object, the soft motor and contact constraints giving way to each
+//! other, and the grip fell to half its set-point.)
 //!
 //! The object: a multi-part mesh is the union of its parts (objects README), each taken as its
 //! convex hull; a single mesh is its hull when convex, else decomposed into convex parts by

@@ -16,6 +16,18 @@ pub fn pvgrasp(args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// The object corpus's objects.json (`../shared/objects`), or `None` (having said that the
+/// test skips) when it is absent.
+pub fn corpus_list() -> Option<PathBuf> {
+    let list = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/objects/objects.json");
+    if list.exists() {
+        Some(list)
+    } else {
+        eprintln!("skipping: ../shared/objects is absent");
+        None
+    }
+}
+
 pub fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("pvgrasp-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);

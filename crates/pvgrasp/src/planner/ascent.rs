@@ -406,7 +406,7 @@ fn moved(grasp: &Grasp, i: usize, point: Vec3, normal: Vec3) -> (Vec<Vec3>, Vec<
 }
 
 /// The index of the point of `positions` nearest `p`.
-fn nearest_point(positions: &[Vec3], p: &Vec3) -> usize {
+pub(super) fn nearest_point(positions: &[Vec3], p: &Vec3) -> usize {
     (0..positions.len())
         .min_by(|&a, &b| {
             (positions[a] - p)

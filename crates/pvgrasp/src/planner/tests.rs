@@ -412,15 +412,7 @@ fn a_creased_contact_moves_off_its_crease() {
     let fingers = [0, 1, 2];
     let gains = Gains::default();
     let (paper, _, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
-    let nearest = |p: &Vec3| {
-        (0..snap.positions.len())
-            .min_by(|&a, &b| {
-                (snap.positions[a] - p)
-                    .norm()
-                    .total_cmp(&(snap.positions[b] - p).norm())
-            })
-            .unwrap()
-    };
+    let nearest = |p: &Vec3| super::ascent::nearest_point(&snap.positions, p);
     let k = nearest(&paper.contacts[0]);
     let mut creased = snap.clone();
     let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 90f64.to_radians());
