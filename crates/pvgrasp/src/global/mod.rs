@@ -16,8 +16,8 @@
 //!    no better than the best found — the optimum over the subsets.
 //! 4. `random_grasps` random feasible grasps over all the grid points (so the result is never
 //!    worse than the best of them), then the 8 best grasps met refined: one contact at a time
-//!    moved to a neighbouring grid point while the measure improves and the grasp stays
-//!    feasible. The walk of stage 3 goes on until the bound falls below the 8th best.
+//!    moved to a point of its grid ring (up to `refine_rings` rings out when no nearer move
+//!    improves, as the local ascent) while the measure improves and the grasp stays feasible. The walk of stage 3 goes on until the bound falls below the 8th best.
 //!
 //! Every stage runs on all cores (rayon); the result does not depend on their number.
 
@@ -59,8 +59,10 @@ pub struct GlobalOptions {
     pub reach_tolerance: f64,
     pub quality: QualityOptions,
     pub seed: u64,
-    /// Whether the best grasp is refined over the grid's neighbours (stage 4).
+    /// Whether the best grasps are refined over the grid (stage 4), and how many rings out a
+    /// contact may move when no move nearer improves the grasp.
     pub refine: bool,
+    pub refine_rings: usize,
 }
 
 impl Default for GlobalOptions {
@@ -71,12 +73,13 @@ impl Default for GlobalOptions {
             random_grasps: 1000,
             through_center_of_mass: true,
             plane_tolerance: 2e-3,
-            max_plane_tilt: 15f64.to_radians(),
+            max_plane_tilt: 30f64.to_radians(),
             safety_distance: 0.02,
             reach_tolerance: 1e-3,
             quality: QualityOptions::default(),
             seed: 0x9e37_79b9,
             refine: true,
+            refine_rings: 6,
         }
     }
 }
@@ -132,7 +135,7 @@ impl<'a> SearchInput<'a> {
         preshape: &'a HandPreshape,
         table: Option<[f64; 4]>,
     ) -> Self {
-        let preshape_normal = GraspPlane::fit(&preshape.contacts, &-preshape.approach).normal;
+        let preshape_normal = GraspPlane::of_preshape(preshape).normal;
         Self {
             surface,
             center_of_mass,
@@ -208,7 +211,7 @@ impl SearchInput<'_> {
         let p: Vec<Vec3> = points.iter().map(|&k| self.surface.positions[k]).collect();
         let up = -self.preshape.approach;
         let plane = GraspPlane::fit(&p, &up);
-        if plane.normal.dot(&self.preshape_normal).abs() < opts.max_plane_tilt.cos() {
+        if plane.tilt_from(&self.preshape_normal) > opts.max_plane_tilt {
             return false;
         }
         !opts.through_center_of_mass
@@ -356,8 +359,8 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
          of {q} ({bound}) and walked by branch and bound with the exact {q} and the hand's reach \
          (IK within {tol} mm at δ_f, joint limits, no finger collision; {measured} measured); \
          plus {r} random feasible grasps over all {e} points; the {REFINED} best of all refined by \
-         moving one contact at a time to a neighbouring grid point while {q} improves ({moves} \
-         moves in all)",
+         moving one contact at a time to a grid point up to {rings} rings out while {q} improves \
+         ({moves} moves in all)",
         k = candidates.len(),
         m = input.surface.positions.len(),
         q = opts.measure.name().to_uppercase(),
@@ -368,6 +371,7 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
         tol = opts.reach_tolerance * 1e3,
         r = opts.random_grasps,
         e = eligible.len(),
+        rings = opts.refine_rings,
     );
     Some(GlobalResult {
         points: best.points,
@@ -451,18 +455,21 @@ fn random_feasible(input: &SearchInput, opts: &GlobalOptions, eligible: &[usize]
     found
 }
 
-/// Moves one contact at a time to a neighbouring grid point while the measure improves and the
-/// grasp stays feasible (the order and the c_m constraint kept); at most 500 moves.
+/// Moves one contact at a time to a grid point of its ring (Fig. 7) while the measure improves
+/// and the grasp stays feasible (the order and the c_m constraint kept) — when no move one ring
+/// out improves it, to the points two rings out, and so on up to `refine_rings` (as the local
+/// ascent climbs); at most 500 moves.
 fn refine(input: &SearchInput, opts: &GlobalOptions, mut best: Scored) -> (Scored, usize) {
     let grid = &input.surface.grid;
     let mut moves = 0;
+    let mut ring_out = 1;
     while opts.refine && moves < 500 {
         let trials: Vec<Vec<usize>> = (0..best.points.len())
             .flat_map(|i| {
                 let points = best.points.clone();
-                grid.neighbours(points[i]).iter().map(move |&k| {
+                grid.ring_at(points[i], ring_out).into_iter().map(move |k| {
                     let mut p = points.clone();
-                    p[i] = k as usize;
+                    p[i] = k;
                     p
                 })
             })
@@ -487,7 +494,9 @@ fn refine(input: &SearchInput, opts: &GlobalOptions, mut best: Scored) -> (Score
             Some(s) => {
                 best = s;
                 moves += 1;
+                ring_out = 1;
             }
+            None if ring_out < opts.refine_rings => ring_out += 1,
             None => break,
         }
     }

@@ -15,8 +15,10 @@
 //! around it, Fig. 7; a refined contact off the grid starts from the grid point nearest it) is
 //! a candidate, the other contacts staying. A candidate must keep the fingers' order round the
 //! plane, keep the fingertip above the table, leave the fingertip room to hover δ_f off the
-//! surface, and — when k_cm > 0, the paper's constraint — keep the grasp plane within
-//! `plane_tolerance` of c_m (or no farther than it was at the start of the ascent). The
+//! surface, keep the grasp plane within `max_plane_tilt` (30°) of the hand preshape's (the
+//! plane the fingers close in; the global search's limit, so that Table I compares searches of
+//! the same grasps), and — when k_cm > 0, the paper's constraint — keep the grasp plane within
+//! `plane_tolerance` of c_m (each limit, or no farther than at the start of the ascent). The
 //! candidates that raise the measure are tried best first: the first whose fingertip targets
 //! every finger reaches (within `reach_tolerance`, or no worse than at the start) without two
 //! fingers colliding is taken, and becomes a via point of the trajectory (with via points every
@@ -25,6 +27,13 @@
 //! is 0 — the origin outside the hull of the cone wrenches, no force closure — it has no slope
 //! to climb; the ascent climbs the hull's smallest facet offset instead
 //! (`quality::signed_epsilon`: ε inside, minus how far outside the origin is).
+//!
+//! The climb is made from several starts (`starts`, 4; `starts.rs`): the paper's grasp and
+//! that grasp turned about the approach axis by fractions of a finger slot; the highest climb
+//! is the plan. Measured with `pvgrasp eval` (genus 0, held of 50 with 3 fingers / 50 with 4):
+//! one start 45 / 45 at 1280x960 and 44 / 47 at 640x480; four starts 47 / 46 and 44 / 47.
+//! Table I (`pvgrasp demo`) with four starts: the teddy's k_cm = 1 Q1 climb from 56% of the
+//! global optimum to 100% (the global grasp itself), Q3 from 61% to 93%.
 //!
 //! Two departures from a plain one-ring climb, both measured over the corpus in simulation
 //! (`pvgrasp eval ../shared/objects/objects.json`, genus-0 objects, grasps held of 50 with 3
@@ -93,9 +102,20 @@ pub struct Ascent {
     /// With k_cm > 0: how far the grasp plane may pass from c_m (m), or as far as it did at
     /// the start if that was farther.
     pub plane_tolerance: f64,
+    /// How far the grasp plane may turn from the hand preshape's, the plane the fingers close
+    /// in (rad), or as far as it had at the start if that was farther: the global search's
+    /// `max_plane_tilt`, so that both methods search the same grasps.
+    pub max_plane_tilt: f64,
     /// How many rings out a contact may move when no move one ring out improves the grasp
     /// (1: the paper's neighbourhood of Fig. 7 only).
     pub max_ring: usize,
+    /// How many starts the climb is made from: the paper's grasp and that grasp turned about
+    /// the approach axis by fractions of a finger slot (`starts.rs`); the highest climb is
+    /// taken (1: the paper's grasp only).
+    pub starts: usize,
+    /// More starts: the paper's grasp tilted by this angle (rad) each way about two axes in
+    /// the preshape's grasp plane through c_m (0: none).
+    pub start_tilt: f64,
     /// The crease (`Snapshot::crease_angle`, rad) above which a contact's normal is not
     /// trusted, and the measure's penalty per radian of crease above it at each contact
     /// (0: none).
@@ -112,7 +132,10 @@ impl Default for Ascent {
             measure: Some(Measure::Q3),
             max_moves: 60,
             plane_tolerance: 2e-3,
+            max_plane_tilt: 30f64.to_radians(),
             max_ring: 6,
+            starts: 4,
+            start_tilt: 0.0,
             crease_threshold: 60f64.to_radians(),
             crease_penalty: 0.3,
             quality: QualityOptions::default(),
@@ -164,7 +187,7 @@ fn on_boundary(wide: f64) -> f64 {
 }
 
 /// The spacing of the via points along a move (m).
-const TRAIL_SPACING: f64 = 2e-3;
+pub(super) const TRAIL_SPACING: f64 = 2e-3;
 
 /// A candidate grasp of the ascent: which contact moves to which grid point, and its value
 /// (`exact`) or an upper bound of it.
@@ -187,13 +210,13 @@ fn rank(a: &Candidate, b: &Candidate) -> std::cmp::Ordering {
 impl Planner<'_> {
     /// The ascent (see the module documentation) from the last grasp of the history, on
     /// `snap`, the surface at rest. Returns the moves made.
-    pub(super) fn ascend(&mut self, snap: &Snapshot) -> usize {
+    pub(super) fn ascend(&mut self, snap: &Snapshot) -> (usize, f64) {
         let ascent = self.params.ascent;
         let Some(measure) = ascent.measure else {
-            return 0;
+            return (0, f64::NEG_INFINITY);
         };
         let Some(start) = self.history.last().cloned() else {
-            return 0;
+            return (0, f64::NEG_INFINITY);
         };
         let (c_m, rho) = self.center_of_mass(snap);
         let wide = QualityOptions {
@@ -235,12 +258,12 @@ impl Planner<'_> {
             wrenches(p, n).map_or(f64::NEG_INFINITY, |w| support_bound(&w, directions))
         };
         let approach = self.approach;
-        let plane_distance = |p: &[Vec3]| {
-            let plane = GraspPlane::fit(p, &-approach);
-            (c_m - plane.centroid).dot(&plane.normal).abs()
-        };
+        let preshape_normal = self.preshape_normal;
+        let plane_of = |p: &[Vec3]| plane_offsets(p, &c_m, &approach, &preshape_normal);
         let through_center = self.params.gains.k_cm > 0.0;
-        let plane_limit = plane_distance(&start.contacts).max(ascent.plane_tolerance);
+        let (start_distance, start_tilt) = plane_of(&start.contacts);
+        let plane_limit = start_distance.max(ascent.plane_tolerance);
+        let tilt_limit = start_tilt.max(ascent.max_plane_tilt);
         let reach_limit = start.ik_residual.max(self.params.reach_tolerance);
         let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
         let rest = self.rest.clone().filter(|q| q.step() == snap.step);
@@ -301,8 +324,10 @@ impl Planner<'_> {
                         return None;
                     }
                     let (contacts, normals) = moved_to(i, k);
+                    let (distance, tilt) = plane_of(&contacts);
                     if !keeps_order(&contacts, &c_m, &approach)
-                        || (through_center && plane_distance(&contacts) > plane_limit)
+                        || (through_center && distance > plane_limit)
+                        || tilt > tilt_limit
                     {
                         return None;
                     }
@@ -344,14 +369,7 @@ impl Planner<'_> {
                 let saved = self.points.clone();
                 self.points[c.contact] = c.point;
                 let trial = self.evaluate_at(snap, contacts, normals);
-                let configs: Vec<_> = self
-                    .fingers
-                    .iter()
-                    .map(|&f| (f, &trial.joints[f]))
-                    .collect();
-                if trial.ik_residual <= reach_limit
-                    && fingers_collide(self.hand, &configs).is_none()
-                {
+                if self.hand_holds(&trial, reach_limit) {
                     taken = Some((c, trial));
                     break;
                 }
@@ -392,8 +410,35 @@ impl Planner<'_> {
                 ..current.clone()
             });
         }
-        moves
+        (moves, value)
     }
+
+    /// Whether the hand holds `grasp`: every grasping finger within `reach_limit` (m) of its
+    /// target, and no two fingers colliding.
+    pub(super) fn hand_holds(&self, grasp: &Grasp, reach_limit: f64) -> bool {
+        let configs: Vec<_> = self
+            .fingers
+            .iter()
+            .map(|&f| (f, &grasp.joints[f]))
+            .collect();
+        grasp.ik_residual <= reach_limit && fingers_collide(self.hand, &configs).is_none()
+    }
+}
+
+/// The grasp plane of `contacts` (m): its distance from `c_m` (m) and its tilt (rad) from the
+/// plane of unit normal `preshape_normal` (the hand preshape's), its normal turned against
+/// `approach`.
+pub(super) fn plane_offsets(
+    contacts: &[Vec3],
+    c_m: &Vec3,
+    approach: &Vec3,
+    preshape_normal: &Vec3,
+) -> (f64, f64) {
+    let plane = GraspPlane::fit(contacts, &-approach);
+    (
+        (c_m - plane.centroid).dot(&plane.normal).abs(),
+        plane.tilt_from(preshape_normal),
+    )
 }
 
 /// The contacts and normals of `grasp` with contact `i` moved to `point` (m), outward normal

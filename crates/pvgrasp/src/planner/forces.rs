@@ -1,5 +1,6 @@
 //! The virtual forces of §V-B on each contact, and their projection on the tangent plane (§V-A).
 
+use crate::hand::HandPreshape;
 use crate::Vec3;
 use nalgebra::Matrix3;
 
@@ -64,6 +65,17 @@ impl GraspPlane {
             normal = -normal;
         }
         Self { centroid, normal }
+    }
+
+    /// The plane of the hand preshape's grasp points, the plane the fingers close in (its
+    /// normal toward the palm, against the approach).
+    pub fn of_preshape(preshape: &HandPreshape) -> Self {
+        Self::fit(&preshape.contacts, &-preshape.approach)
+    }
+
+    /// The angle (rad, 0 to π/2) between this plane and the plane of unit normal `normal`.
+    pub fn tilt_from(&self, normal: &Vec3) -> f64 {
+        self.normal.dot(normal).abs().min(1.0).acos()
     }
 
     /// The projection of `p` on the plane.

@@ -52,6 +52,7 @@ pub use surface::{Closest, SurfaceQuery};
 mod refine;
 pub use refine::Pin;
 mod ascent;
+mod starts;
 pub use ascent::Ascent;
 mod params;
 pub use params::{LengthUnit, PlannerParams};
@@ -150,6 +151,7 @@ impl Grasp {
 }
 
 /// The local planner (see the module documentation).
+#[derive(Clone)]
 pub struct Planner<'h> {
     hand: &'h Hand,
     params: PlannerParams,
@@ -157,6 +159,8 @@ pub struct Planner<'h> {
     fingers: Vec<usize>,
     points: Vec<usize>,
     approach: Vec3,
+    /// The normal of the hand preshape's grasp plane (`GraspPlane::of_preshape`).
+    preshape_normal: Vec3,
     rotation: UnitQuaternion<f64>,
     /// From the contacts' centroid to the palm origin (m, world frame): the preshape's, and
     /// the present one (moved when the fingers fall short, see `reach`).
@@ -220,6 +224,7 @@ impl<'h> Planner<'h> {
             fingers: preshape.fingers.clone(),
             points,
             approach: preshape.approach,
+            preshape_normal: GraspPlane::of_preshape(preshape).normal,
             rotation: preshape.palm.rotation,
             preshape_offset: offset,
             palm_offset: offset,
@@ -423,7 +428,7 @@ impl<'h> Planner<'h> {
                 self.refine(snap);
             }
             if at_rest {
-                self.ascent_moves = self.ascend(snap);
+                self.ascent_moves = self.ascend_from_starts(snap);
             }
             self.settle_palm();
             return self.ended;

@@ -38,7 +38,7 @@ fn plan_with(
     gains: Gains,
     hand_limits: bool,
 ) -> (Grasp, Termination) {
-    let (g, end, _) = plan_climbing(snap, e, fingers, gains, hand_limits, climbing(None));
+    let (g, end, _, _) = plan_climbing(snap, e, fingers, gains, hand_limits, climbing(None));
     (g, end)
 }
 
@@ -50,7 +50,8 @@ fn climbing(measure: Option<crate::quality::Measure>) -> Ascent {
     }
 }
 
-/// As [`plan_with`], with the ascent `ascent`; also returns its moves.
+/// As [`plan_with`], with the ascent `ascent`; also returns its moves and the planner's
+/// history.
 fn plan_climbing(
     snap: &Snapshot,
     e: &Ellipsoid,
@@ -58,7 +59,7 @@ fn plan_climbing(
     gains: Gains,
     hand_limits: bool,
     ascent: Ascent,
-) -> (Grasp, Termination, usize) {
+) -> (Grasp, Termination, usize, Vec<Grasp>) {
     let table = hand_limits.then_some([0.0, 0.0, 1.0, 0.0]);
     let hand = Hand::builtin();
     let mut pre = preshape_hand(&hand, e, fingers, table, &Default::default()).unwrap();
@@ -103,7 +104,7 @@ fn plan_climbing(
         g.max_tangential,
         g.plane.centroid.z
     );
-    (g.clone(), end, p.ascent_moves())
+    (g.clone(), end, p.ascent_moves(), p.history().to_vec())
 }
 
 /// Coplanar within 1 mm, every θ_i within 3° of 2π/n; returns the plane's distance from c_m.
@@ -309,10 +310,10 @@ fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() 
             ..Gains::default()
         };
         let fingers = [0, 1, 2, 3];
-        let (paper, _, none) =
+        let (paper, _, none, _) =
             plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
         let q3_ascent = climbing(Some(Measure::Q3));
-        let (up, _, moves) = plan_climbing(&snap, &e, &fingers, gains, false, q3_ascent);
+        let (up, _, moves, _) = plan_climbing(&snap, &e, &fingers, gains, false, q3_ascent);
         let (before, after) = (q3(&paper), q3(&up));
         eprintln!("egg, k_cm = {k_cm}: Q3 {before:.4} -> {after:.4} in {moves} moves");
         assert_eq!(none, 0);
@@ -356,15 +357,10 @@ fn q3_on(snap: &Snapshot, g: &Grasp) -> f64 {
     .q3
 }
 
-/// The ascent widens its rings only where one ring has nothing better, so that (no crease
-/// penalty) it ends no lower than the one-ring climb — on a bumpy egg, whose dimples stop a
-/// one-ring climb, higher at least once.
-#[test]
-fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
-    use crate::quality::Measure;
+/// The egg with bumps of ±4 mm, 11 round and 9 up: a surface of many local optima.
+fn bumpy_egg() -> (Ellipsoid, Snapshot) {
     let e = ellipsoid(egg_centre(), Vec3::repeat(EGG_RADIUS));
     let egg = onto_egg(egg_centre(), EGG_RADIUS, EGG_SKEW);
-    // bumps of ±4 mm, 11 round and 9 up
     let snap = surface(&e, |p| {
         let q = egg(p);
         let d = q - egg_centre();
@@ -372,9 +368,33 @@ fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
             1.0 + 0.1 * (11.0 * d.y.atan2(d.x)).sin() * (9.0 * (d.z / d.norm()).asin()).cos();
         egg_centre() + d * bump
     });
-    let plain = |max_ring: usize| Ascent {
-        max_ring,
-        crease_penalty: 0.0,
+    (e, snap)
+}
+
+/// The largest distance (m) a contact moves from one grasp of `history` to the next.
+fn largest_step(history: &[Grasp]) -> f64 {
+    history
+        .windows(2)
+        .flat_map(|w| {
+            w[0].contacts
+                .iter()
+                .zip(&w[1].contacts)
+                .map(|(a, b)| (a - b).norm())
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The ascent from four starts (the paper's grasp and three turns of it) ends no lower than
+/// from the paper's grasp alone, which is one of them — on the bumpy egg higher at least once —
+/// and from the paper's grasp on, the trajectory's grasps follow the turn to the start taken
+/// and the climb from it in steps shorter than two via-point spacings.
+#[test]
+fn more_starts_never_end_lower_and_the_turn_to_a_start_is_followed() {
+    use crate::quality::Measure;
+    let (e, snap) = bumpy_egg();
+    let from = |starts: usize| Ascent {
+        starts,
+        max_ring: 1,
         ..climbing(Some(Measure::Q3))
     };
     let mut higher = 0;
@@ -384,8 +404,53 @@ fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
                 k_cm,
                 ..Gains::default()
             };
-            let (one, _, m1) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, plain(1));
-            let (wide, _, m6) = plan_climbing(&snap, &e, &fingers, gains, false, plain(6));
+            let (_, _, _, paper) =
+                plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
+            let (one, _, _, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, from(1));
+            let (four, _, _, h4) = plan_climbing(&snap, &e, &fingers, gains, false, from(4));
+            let (q_one, q_four) = (q3_on(&snap, &one), q3_on(&snap, &four));
+            // from the paper's grasp on: the turn to the start and the climb
+            let step = largest_step(&h4[paper.len() - 1..]);
+            eprintln!(
+                "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} from one start, {q_four:.5} \
+                 from four; largest step after the paper's grasp {:.1} mm",
+                fingers.len(),
+                step * 1e3
+            );
+            assert!(q_four >= q_one, "Q3 {q_four} from four starts < {q_one}");
+            assert!(
+                step < 2.0 * super::ascent::TRAIL_SPACING,
+                "a contact jumped {step} m"
+            );
+            higher += usize::from(q_four > q_one);
+        }
+    }
+    assert!(higher > 0, "more starts never got higher");
+}
+
+/// The ascent widens its rings only where one ring has nothing better, so that (no crease
+/// penalty) it ends no lower than the one-ring climb — on a bumpy egg, whose dimples stop a
+/// one-ring climb, higher at least once.
+#[test]
+fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
+    use crate::quality::Measure;
+    let (e, snap) = bumpy_egg();
+    let plain = |max_ring: usize| Ascent {
+        max_ring,
+        crease_penalty: 0.0,
+        starts: 1,
+        ..climbing(Some(Measure::Q3))
+    };
+    let mut higher = 0;
+    for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
+        for k_cm in [1.0, 0.0] {
+            let gains = Gains {
+                k_cm,
+                ..Gains::default()
+            };
+            let (one, _, m1, _) =
+                plan_climbing(&snap, &e, &fingers, gains.clone(), false, plain(1));
+            let (wide, _, m6, _) = plan_climbing(&snap, &e, &fingers, gains, false, plain(6));
             let (q_one, q_wide) = (q3_on(&snap, &one), q3_on(&snap, &wide));
             eprintln!(
                 "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} in {m1} moves of one ring, \
@@ -411,7 +476,7 @@ fn a_creased_contact_moves_off_its_crease() {
     let (e, snap) = egg();
     let fingers = [0, 1, 2];
     let gains = Gains::default();
-    let (paper, _, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
+    let (paper, _, _, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
     let nearest = |p: &Vec3| super::ascent::nearest_point(&snap.positions, p);
     let k = nearest(&paper.contacts[0]);
     let mut creased = snap.clone();
@@ -429,8 +494,8 @@ fn a_creased_contact_moves_off_its_crease() {
         crease_penalty: 0.0,
         ..q3
     };
-    let (stay, _, _) = plan_climbing(&creased, &e, &fingers, gains.clone(), false, unpenalised);
-    let (moved, _, _) = plan_climbing(&creased, &e, &fingers, gains, false, q3);
+    let (stay, _, _, _) = plan_climbing(&creased, &e, &fingers, gains.clone(), false, unpenalised);
+    let (moved, _, _, _) = plan_climbing(&creased, &e, &fingers, gains, false, q3);
     let (before, after) = (worst(&stay).to_degrees(), worst(&moved).to_degrees());
     eprintln!("the most creased contact: {before:.1}° without the penalty, {after:.1}° with it");
     assert!(

@@ -1,0 +1,162 @@
+//! Beyond the paper: the ascent (`ascent.rs`) from more than one start (`Ascent::starts`).
+//!
+//! A hill climb of a quality measure ends at the first local optimum above where it starts, and
+//! the paper's grasp is one start only: planar, equilateral, centred on c_m, turned about the
+//! approach axis wherever the forces left it. The other starts are that grasp turned about the
+//! approach axis through c_m by the fractions j / `starts` (j = 1 … `starts` − 1) of one finger
+//! slot, 2π / n_f (past half a slot, the other way round: a turn by a whole slot gives the
+//! same contacts to other fingers), each contact projected on the surface at rest. A start is
+//! kept when the hand holds it and every point of the turn to it, its fingertips clear the
+//! table and fit beside the surface, and its grasp plane keeps the constraints the climb keeps
+//! (near c_m with k_cm > 0, little tilted from the preshape's). Each start is climbed; the grasp
+//! of the highest climb is the plan, and its trajectory follows the turn (via points every
+//! 2 mm along the surface) and then its climb. `starts = 1` is the one climb from the paper's
+//! grasp.
+
+use super::ascent::{plane_offsets, TRAIL_SPACING};
+use super::{fingertip_clears_table, Grasp, Planner};
+use crate::membrane::Snapshot;
+use crate::Vec3;
+use nalgebra::{Unit, UnitQuaternion};
+
+impl Planner<'_> {
+    /// The ascent from every start (see the module documentation), the starts climbed in
+    /// parallel; the moves of the climb taken.
+    pub(super) fn ascend_from_starts(&mut self, snap: &Snapshot) -> usize {
+        let Some(paper) = self.history.last().cloned() else {
+            return 0;
+        };
+        let ascent = self.params.ascent;
+        let slot = std::f64::consts::TAU / paper.contacts.len() as f64;
+        let axis = Unit::new_normalize(self.approach);
+        // (axis, angle) of each start's turn; the paper's grasp first
+        let mut turns: Vec<(Unit<Vec3>, f64)> = (0..ascent.starts.max(1))
+            .map(|j| {
+                let angle = slot * j as f64 / ascent.starts as f64;
+                (
+                    axis,
+                    if angle > slot / 2.0 {
+                        angle - slot
+                    } else {
+                        angle
+                    },
+                )
+            })
+            .collect();
+        if ascent.start_tilt > 0.0 {
+            // about two axes in the preshape's grasp plane, each way
+            let n = self.preshape_normal;
+            let u = Unit::new_normalize(n.cross(&[Vec3::x(), Vec3::y(), Vec3::z()][n.iamin()]));
+            for a in [u, Unit::new_normalize(n.cross(&u))] {
+                turns.push((a, ascent.start_tilt));
+                turns.push((a, -ascent.start_tilt));
+            }
+        }
+        if ascent.measure.is_none() {
+            turns.truncate(1);
+        }
+        // each start on a thread of its own, not on rayon's pool: the parallel pipeline (and
+        // `eval`'s objects) may hold every worker of the pool blocked on a planner's thread
+        let origin: &Planner = self;
+        let paper = &paper;
+        let climbs: Vec<(f64, usize, Planner)> = std::thread::scope(|scope| {
+            let handles: Vec<_> = turns
+                .iter()
+                .map(|&(axis, angle)| {
+                    scope.spawn(move || {
+                        let mut planner = origin.clone();
+                        if angle != 0.0 && !planner.turn(snap, paper, &axis, angle) {
+                            return None;
+                        }
+                        let (moves, value) = planner.ascend(snap);
+                        Some((value, moves, planner))
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .filter_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        });
+        // the highest climb; of equal ones the first
+        let Some((_, moves, best)) = climbs
+            .into_iter()
+            .reduce(|a, b| if b.0 > a.0 { b } else { a })
+        else {
+            return 0;
+        };
+        *self = best;
+        moves
+    }
+
+    /// Turns the contacts of `paper` by `angle` (rad) about the approach axis through c_m, on
+    /// the surface at rest, with via points every `TRAIL_SPACING` pushed on the history;
+    /// whether every one of them is a grasp the climb may start from.
+    fn turn(&mut self, snap: &Snapshot, paper: &Grasp, axis: &Unit<Vec3>, angle: f64) -> bool {
+        let Some(rest) = self.rest.clone().filter(|q| q.step() == snap.step) else {
+            return false;
+        };
+        let ascent = self.params.ascent;
+        let (c_m, _) = self.center_of_mass(snap);
+        let (approach, preshape_normal) = (self.approach, self.preshape_normal);
+        let (distance, tilt) = plane_offsets(&paper.contacts, &c_m, &approach, &preshape_normal);
+        let plane_limit = distance.max(ascent.plane_tolerance);
+        let tilt_limit = tilt.max(ascent.max_plane_tilt);
+        let reach_limit = paper.ik_residual.max(self.params.reach_tolerance);
+        let through_center = self.params.gains.k_cm > 0.0;
+        let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
+        let arc = paper
+            .contacts
+            .iter()
+            .map(|p| {
+                let v = p - c_m;
+                (v - axis.into_inner() * v.dot(axis)).norm() * angle.abs()
+            })
+            .fold(0.0, f64::max);
+        // marched in steps of a quarter of the via points' spacing, a via point every fourth
+        let parts = 4 * ((arc / TRAIL_SPACING).ceil() as usize).max(1);
+        let turn = UnitQuaternion::from_axis_angle(axis, angle / parts as f64);
+        let mut contacts = paper.contacts.clone();
+        let mut last = paper.contacts.clone();
+        for s in 1..=parts {
+            // each contact turned from where the last step left it, back on the surface: it
+            // slides along the surface; one that would jump (across a valley) ends the start
+            let mut normals = Vec::new();
+            for (i, p) in contacts.iter_mut().enumerate() {
+                let on = rest.project(&(c_m + turn * (*p - c_m)));
+                if (on.point - last[i]).norm() > 2.0 * TRAIL_SPACING
+                    || !fingertip_clears_table(self.table, &on.point, &on.normal, radius)
+                    || !rest.fits(&on.point, &on.normal, delta)
+                {
+                    return false;
+                }
+                *p = on.point;
+                normals.push(on.normal);
+                if s == parts {
+                    // the climb starts from the grid point nearest each contact
+                    if self.points[..i].contains(&on.nearest) {
+                        return false;
+                    }
+                    self.points[i] = on.nearest;
+                }
+            }
+            if s % 4 != 0 {
+                continue;
+            }
+            last.clone_from(&contacts);
+            let (d, t) = plane_offsets(&contacts, &c_m, &approach, &preshape_normal);
+            if (through_center && d > plane_limit) || t > tilt_limit {
+                return false;
+            }
+            let grasp = self.evaluate_at(snap, contacts.clone(), normals);
+            if !self.hand_holds(&grasp, reach_limit) {
+                return false;
+            }
+            self.history.push(Grasp {
+                iteration: self.iterations,
+                ..grasp
+            });
+        }
+        true
+    }
+}
