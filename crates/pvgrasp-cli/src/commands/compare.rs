@@ -45,8 +45,9 @@ pub fn markdown(object: &str, table: &Table) -> String {
         table.local_method
     );
     for r in &table.rows {
+        let outside = if r.local_within_limits { "" } else { "*" };
         let ratio = if r.global > 0.0 {
-            format!("{:.0}%", 100.0 * r.local / r.global)
+            format!("{:.0}%{outside}", 100.0 * r.local / r.global)
         } else {
             "-".into()
         };
@@ -61,10 +62,21 @@ pub fn markdown(object: &str, table: &Table) -> String {
             r.global_ms
         ));
     }
+    if table.rows.iter().any(|r| !r.local_within_limits) {
+        out.push_str(
+            "\n\\* The local grasp lies outside the global search's plane limits: the climb kept \
+             the paper's grasp's farther plane (from c_m, or its tilt from the preshape's).\n",
+        );
+    }
     out
 }
 
-/// compare.json (INTERFACE.md), each row with its times and the global contacts besides.
+/// Points (m) as `[x, y, z]` arrays.
+fn xyz(points: &[pvgrasp::Vec3]) -> Vec<[f64; 3]> {
+    points.iter().map(|p| [p.x, p.y, p.z]).collect()
+}
+
+/// compare.json (INTERFACE.md), each row with its times and both grasps' contacts besides.
 pub fn compare_json(object: &str, table: &Table) -> serde_json::Value {
     let (local, global) = table.mean_times();
     let rows: Vec<_> = table
@@ -75,7 +87,9 @@ pub fn compare_json(object: &str, table: &Table) -> serde_json::Value {
                 "k_cm": r.k_cm, "measure": r.measure.name(), "local": r.local,
                 "global": r.global, "d_m_mm": r.d_m * 1e3,
                 "local_ms": r.local_ms, "global_ms": r.global_ms,
-                "global_contacts": r.global_contacts.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+                "local_contacts": xyz(&r.local_contacts),
+                "local_within_limits": r.local_within_limits,
+                "global_contacts": xyz(&r.global_contacts),
                 "search": r.search,
             })
         })

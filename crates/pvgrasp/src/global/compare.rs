@@ -25,8 +25,14 @@ pub struct TableRow {
     /// the serial global method (the reconstruction to rest, then this measure's search).
     pub local_ms: f64,
     pub global_ms: f64,
-    /// The global optimum's contacts (m) and the search's candidate set and method.
+    /// The local grasp's contacts and the global optimum's (m), and the search's candidate set
+    /// and method.
+    pub local_contacts: Vec<Vec3>,
     pub global_contacts: Vec<Vec3>,
+    /// Whether the local grasp keeps the global search's plane constraints (its tilt and, with
+    /// k_cm > 0, its distance from c_m): the local climb may keep a paper's grasp that was
+    /// farther, and then may end above the global optimum.
+    pub local_within_limits: bool,
     pub search: String,
 }
 
@@ -145,20 +151,26 @@ pub fn table_one(
                 d_m: largest_nearest_distance(&plan.grasp.contacts, &contacts),
                 local_ms: *local_ms,
                 global_ms: reconstruction_ms + search_ms,
+                local_contacts: plan.grasp.contacts.clone(),
+                local_within_limits: input
+                    .plane_constraints_hold(&plan.grasp.contacts, &search_opts),
                 global_contacts: contacts,
                 search,
             });
         }
     }
+    let ascent = &opts.planner.ascent;
+    let turns = ascent.starts.max(1) - 1 + if ascent.start_tilt > 0.0 { 4 } else { 0 };
     let local_method = if climbing {
-        "the parallel local plan (§V's forces, the sub-grid refinement), then a hill climb of \
-         the row's measure over the membrane's grid (planner.ascent), one plan per measure"
+        format!(
+            "the parallel local plan (§V's forces, the sub-grid refinement), then a hill climb \
+             of the row's measure over the membrane's grid from that grasp and {turns} turns of \
+             it, the highest kept (planner.ascent), one plan per measure"
+        )
     } else {
         "the paper's parallel local plan (§V's forces, the sub-grid refinement): one grasp \
          for all three measures"
+            .to_string()
     };
-    Ok(Table {
-        rows,
-        local_method: local_method.to_string(),
-    })
+    Ok(Table { rows, local_method })
 }

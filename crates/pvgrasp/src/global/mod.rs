@@ -209,8 +209,13 @@ impl SearchInput<'_> {
     /// `plane_tolerance` of c_m.
     fn through_center(&self, points: &[usize], opts: &GlobalOptions) -> bool {
         let p: Vec<Vec3> = points.iter().map(|&k| self.surface.positions[k]).collect();
+        self.plane_constraints_hold(&p, opts)
+    }
+
+    /// The plane constraints of [`Self::through_center`] for contacts at `contacts` (m).
+    pub fn plane_constraints_hold(&self, contacts: &[Vec3], opts: &GlobalOptions) -> bool {
         let up = -self.preshape.approach;
-        let plane = GraspPlane::fit(&p, &up);
+        let plane = GraspPlane::fit(contacts, &up);
         if plane.tilt_from(&self.preshape_normal) > opts.max_plane_tilt {
             return false;
         }

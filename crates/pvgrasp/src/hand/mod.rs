@@ -13,6 +13,7 @@
 
 mod barrier;
 mod chain;
+mod closing;
 mod collision;
 mod describe;
 mod preshape;
@@ -20,6 +21,7 @@ mod urdf;
 
 pub use barrier::{barrier_forces, barriers, Barrier, BarrierGains};
 pub use chain::{ActuatedJoint, Chain, ChainJoint, Drive, IkOptions, IkSolution, Motion};
+pub use closing::closing_palm;
 pub use collision::{capsules, fingers_collide, Capsule};
 pub use describe::{describe, FingerDescription, HandDescription, JointDescription, Workspace};
 pub use preshape::{preshape_hand, HandPreshape, HandPreshapeError, PreshapeOptions};

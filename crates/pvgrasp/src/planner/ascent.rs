@@ -28,12 +28,9 @@
 //! to climb; the ascent climbs the hull's smallest facet offset instead
 //! (`quality::signed_epsilon`: ε inside, minus how far outside the origin is).
 //!
-//! The climb is made from several starts (`starts`, 4; `starts.rs`): the paper's grasp and
-//! that grasp turned about the approach axis by fractions of a finger slot; the highest climb
-//! is the plan. Measured with `pvgrasp eval` (genus 0, held of 50 with 3 fingers / 50 with 4):
-//! one start 45 / 45 at 1280x960 and 44 / 47 at 640x480; four starts 47 / 46 and 44 / 47.
-//! Table I (`pvgrasp demo`) with four starts: the teddy's k_cm = 1 Q1 climb from 56% of the
-//! global optimum to 100% (the global grasp itself), Q3 from 61% to 93%.
+//! The climb is made from several starts (`starts`, 4, and `start_tilt`, 15°; `starts.rs`):
+//! the paper's grasp, three turns of it about the approach axis and four tilts; the highest
+//! climb is the plan.
 //!
 //! Two departures from a plain one-ring climb, both measured over the corpus in simulation
 //! (`pvgrasp eval ../shared/objects/objects.json`, genus-0 objects, grasps held of 50 with 3
@@ -135,7 +132,7 @@ impl Default for Ascent {
             max_plane_tilt: 30f64.to_radians(),
             max_ring: 6,
             starts: 4,
-            start_tilt: 0.0,
+            start_tilt: 15f64.to_radians(),
             crease_threshold: 60f64.to_radians(),
             crease_penalty: 0.3,
             quality: QualityOptions::default(),

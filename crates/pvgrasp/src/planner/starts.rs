@@ -1,20 +1,34 @@
-//! Beyond the paper: the ascent (`ascent.rs`) from more than one start (`Ascent::starts`).
+//! Beyond the paper: the ascent (`ascent.rs`) from more than one start (`Ascent::starts`,
+//! `Ascent::start_tilt`).
 //!
 //! A hill climb of a quality measure ends at the first local optimum above where it starts, and
 //! the paper's grasp is one start only: planar, equilateral, centred on c_m, turned about the
 //! approach axis wherever the forces left it. The other starts are that grasp turned about the
 //! approach axis through c_m by the fractions j / `starts` (j = 1 … `starts` − 1) of one finger
 //! slot, 2π / n_f (past half a slot, the other way round: a turn by a whole slot gives the
-//! same contacts to other fingers), each contact projected on the surface at rest. A start is
-//! kept when the hand holds it and every point of the turn to it, its fingertips clear the
-//! table and fit beside the surface, and its grasp plane keeps the constraints the climb keeps
-//! (near c_m with k_cm > 0, little tilted from the preshape's). Each start is climbed; the grasp
-//! of the highest climb is the plan, and its trajectory follows the turn (via points every
-//! 2 mm along the surface) and then its climb. `starts = 1` is the one climb from the paper's
-//! grasp.
+//! same contacts to other fingers), and tilted by ± `start_tilt` about two axes of the
+//! preshape's grasp plane through c_m. The contacts slide there along the surface at rest (in
+//! steps of 0.5 mm, each turned point projected back on the surface), and a start is kept when
+//! no contact jumps (across a valley of the surface), the hand holds every via point (2 mm
+//! apart) of the way, the fingertips clear the table and fit beside the surface, and the grasp
+//! plane keeps the constraints the climb keeps (near c_m with k_cm > 0, within `max_plane_tilt`
+//! of the preshape's; or no farther than the paper's grasp). Each start is climbed on a thread
+//! of its own; the grasp of the highest climb is the plan, and its trajectory follows the way to
+//! its start and then its climb. `starts = 1` with `start_tilt = 0` is the one climb from the
+//! paper's grasp.
+//!
+//! Measured with `pvgrasp eval ../shared/objects/objects.json` (genus-0 grasps held, of 50 with
+//! 3 fingers / 50 with 4, at 1280x960 and at 640x480): one start 45 / 45 and 44 / 47; four
+//! turns 47 / 46 and 44 / 47; four turns and four tilts (the defaults) 46 / 47 and 44 / 47. On
+//! Table I the starts matter more (`pvgrasp compare builtin:teddy` and `builtin:bottle --fingers
+//! 4`, local as a share of the global optimum, one start → the defaults): the teddy's k_cm = 1
+//! Q1 56% → 100% (the global grasp itself, d_M = 0) and Q2 95% → 100% (d_M = 0), k_cm = 0 Q3
+//! 84% → 100%; the bottle's k_cm = 1 Q1 40% → 96%, k_cm = 0 Q2 16% → 91%. The local plan takes
+//! about twice as long (the teddy 35–63 → 60–142 ms on 2 cores).
 
 use super::ascent::{plane_offsets, TRAIL_SPACING};
 use super::{fingertip_clears_table, Grasp, Planner};
+use crate::hand::closing_palm;
 use crate::membrane::Snapshot;
 use crate::Vec3;
 use nalgebra::{Unit, UnitQuaternion};
@@ -52,8 +66,9 @@ impl Planner<'_> {
                 turns.push((a, -ascent.start_tilt));
             }
         }
-        if ascent.measure.is_none() {
-            turns.truncate(1);
+        if ascent.measure.is_none() || turns.len() == 1 {
+            // one start: the climb from the paper's grasp, here
+            return self.ascend(snap).0;
         }
         // each start on a thread of its own, not on rayon's pool: the parallel pipeline (and
         // `eval`'s objects) may hold every worker of the pool blocked on a planner's thread
@@ -78,15 +93,37 @@ impl Planner<'_> {
                 .filter_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
                 .collect()
         });
-        // the highest climb; of equal ones the first
+        // the highest climb whose hand closes on its contacts (the paper's grasp's climb, the
+        // first, kept whatever); of equal ones the first
         let Some((_, moves, best)) = climbs
             .into_iter()
+            .enumerate()
+            .filter(|(j, c)| *j == 0 || c.2.closes())
+            .map(|(_, c)| c)
             .reduce(|a, b| if b.0 > a.0 { b } else { a })
         else {
             return 0;
         };
         *self = best;
         moves
+    }
+
+    /// Whether the hand closes on the last grasp's contacts as the trajectory will close it
+    /// (`hand::closing_palm`, from the grasp's joints): every finger within `reach_tolerance`
+    /// of its contact.
+    fn closes(&self) -> bool {
+        let Some(g) = self.history.last() else {
+            return false;
+        };
+        let r = self.hand.fingertip_radius;
+        let centres: Vec<_> = g
+            .contacts
+            .iter()
+            .zip(&g.normals)
+            .map(|(p, v)| p + v * r)
+            .collect();
+        closing_palm(self.hand, &self.fingers, &g.palm, &centres, &g.joints).1
+            <= self.params.reach_tolerance
     }
 
     /// Turns the contacts of `paper` by `angle` (rad) about the approach axis through c_m, on

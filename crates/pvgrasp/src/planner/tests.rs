@@ -50,6 +50,21 @@ fn climbing(measure: Option<crate::quality::Measure>) -> Ascent {
     }
 }
 
+/// The hand preshape on `e`, started away from the optimum: contact 0 turned 25° toward
+/// contact 1 about the vertical axis, contact 1 lifted 1.5 cm.
+fn perturbed_preshape(
+    hand: &Hand,
+    e: &Ellipsoid,
+    fingers: &[usize],
+    table: Option<[f64; 4]>,
+) -> crate::hand::HandPreshape {
+    let mut pre = preshape_hand(hand, e, fingers, table, &Default::default()).unwrap();
+    let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 25f64.to_radians());
+    pre.contacts[0] = e.centre + turn * (pre.contacts[0] - e.centre);
+    pre.contacts[1].z += 0.015;
+    pre
+}
+
 /// As [`plan_with`], with the ascent `ascent`; also returns its moves and the planner's
 /// history.
 fn plan_climbing(
@@ -62,12 +77,7 @@ fn plan_climbing(
 ) -> (Grasp, Termination, usize, Vec<Grasp>) {
     let table = hand_limits.then_some([0.0, 0.0, 1.0, 0.0]);
     let hand = Hand::builtin();
-    let mut pre = preshape_hand(&hand, e, fingers, table, &Default::default()).unwrap();
-    // start away from the optimum: contact 0 turned 25° toward contact 1 about the vertical
-    // axis, contact 1 lifted 1.5 cm
-    let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 25f64.to_radians());
-    pre.contacts[0] = e.centre + turn * (pre.contacts[0] - e.centre);
-    pre.contacts[1].z += 0.015;
+    let pre = perturbed_preshape(&hand, e, fingers, table);
     // the quality forces alone: the hand's barriers and reach (its joint limits, reached by the
     // fingertips 7 cm out on these surfaces) would tilt the truths being tested
     let off = BarrierGains {
@@ -296,8 +306,8 @@ fn on_an_egg_k_cm_0_takes_the_grasp_to_a_larger_section_away_from_c_m() {
 }
 
 /// The ascent climbs Q3 from the paper's grasp (the quality forces alone, as the tests above):
-/// never lower, the fingers in their order, and with k_cm = 1 the plane still within 2 mm of
-/// c_m (or no farther than the paper's grasp had it).
+/// never lower, the fingers in their order, the plane within 30° of the preshape's and with
+/// k_cm = 1 within 2 mm of c_m (or no farther than the paper's grasp had them).
 #[test]
 fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() {
     use crate::quality::Measure;
@@ -330,6 +340,12 @@ fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() 
             let limit = paper.plane_to_center_of_mass().max(2e-3) + 1e-9;
             assert!(up.plane_to_center_of_mass() <= limit);
         }
+        // the plane's tilt from the preshape's within 30°, or the paper's grasp's
+        let pre = perturbed_preshape(&Hand::builtin(), &e, &fingers, None);
+        let normal = GraspPlane::of_preshape(&pre).normal;
+        let limit = paper.plane.tilt_from(&normal).max(30f64.to_radians()) + 1e-9;
+        let tilt = up.plane.tilt_from(&normal);
+        assert!(tilt <= limit, "the plane tilted {}°", tilt.to_degrees());
         if after > before {
             climbed += 1;
             assert!(moves > 0);
@@ -355,6 +371,18 @@ fn q3_on(snap: &Snapshot, g: &Grasp) -> f64 {
     )
     .unwrap()
     .q3
+}
+
+/// Three and four fingers, each with k_cm = 1 and 0.
+fn three_and_four_fingers() -> Vec<(Vec<usize>, Gains)> {
+    let with = |k_cm| Gains {
+        k_cm,
+        ..Gains::default()
+    };
+    [vec![0, 1, 2], vec![0, 1, 2, 3]]
+        .into_iter()
+        .flat_map(|f| [(f.clone(), with(1.0)), (f, with(0.0))])
+        .collect()
 }
 
 /// The egg with bumps of ±4 mm, 11 round and 9 up: a surface of many local optima.
@@ -385,45 +413,50 @@ fn largest_step(history: &[Grasp]) -> f64 {
 }
 
 /// The ascent from four starts (the paper's grasp and three turns of it) ends no lower than
-/// from the paper's grasp alone, which is one of them — on the bumpy egg higher at least once —
+/// from the paper's grasp alone, which is one of them, and from eight (four tilts besides) no
+/// lower than from four — on the bumpy egg (one ring) higher at least once —
 /// and from the paper's grasp on, the trajectory's grasps follow the turn to the start taken
 /// and the climb from it in steps shorter than two via-point spacings.
 #[test]
 fn more_starts_never_end_lower_and_the_turn_to_a_start_is_followed() {
     use crate::quality::Measure;
     let (e, snap) = bumpy_egg();
-    let from = |starts: usize| Ascent {
+    let from = |starts: usize, start_tilt: f64| Ascent {
         starts,
+        start_tilt,
         max_ring: 1,
         ..climbing(Some(Measure::Q3))
     };
+    let tilt = 15f64.to_radians();
     let mut higher = 0;
-    for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
-        for k_cm in [1.0, 0.0] {
-            let gains = Gains {
-                k_cm,
-                ..Gains::default()
-            };
-            let (_, _, _, paper) =
-                plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
-            let (one, _, _, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, from(1));
-            let (four, _, _, h4) = plan_climbing(&snap, &e, &fingers, gains, false, from(4));
-            let (q_one, q_four) = (q3_on(&snap, &one), q3_on(&snap, &four));
-            // from the paper's grasp on: the turn to the start and the climb
-            let step = largest_step(&h4[paper.len() - 1..]);
-            eprintln!(
-                "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} from one start, {q_four:.5} \
-                 from four; largest step after the paper's grasp {:.1} mm",
-                fingers.len(),
-                step * 1e3
-            );
-            assert!(q_four >= q_one, "Q3 {q_four} from four starts < {q_one}");
-            assert!(
-                step < 2.0 * super::ascent::TRAIL_SPACING,
-                "a contact jumped {step} m"
-            );
-            higher += usize::from(q_four > q_one);
-        }
+    for (fingers, gains) in three_and_four_fingers() {
+        let k_cm = gains.k_cm;
+        let (_, _, _, paper) =
+            plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
+        let (one, _, _, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, from(1, 0.0));
+        let (four, _, _, h4) =
+            plan_climbing(&snap, &e, &fingers, gains.clone(), false, from(4, 0.0));
+        let (eight, _, _, h8) = plan_climbing(&snap, &e, &fingers, gains, false, from(4, tilt));
+        let [q_one, q_four, q_eight] = [one, four, eight].map(|g| q3_on(&snap, &g));
+        // from the paper's grasp on: the turn to the start and the climb
+        let step = largest_step(&h4[paper.len() - 1..]).max(largest_step(&h8[paper.len() - 1..]));
+        eprintln!(
+            "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} from one start, {q_four:.5} \
+             from four, {q_eight:.5} from eight (tilted too); largest step after the paper's \
+             grasp {:.1} mm",
+            fingers.len(),
+            step * 1e3
+        );
+        assert!(q_four >= q_one, "Q3 {q_four} from four starts < {q_one}");
+        assert!(
+            q_eight >= q_four,
+            "Q3 {q_eight} from eight starts < {q_four}"
+        );
+        assert!(
+            step < 2.0 * super::ascent::TRAIL_SPACING,
+            "a contact jumped {step} m"
+        );
+        higher += usize::from(q_four > q_one) + usize::from(q_eight > q_four);
     }
     assert!(higher > 0, "more starts never got higher");
 }
@@ -439,30 +472,25 @@ fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
         max_ring,
         crease_penalty: 0.0,
         starts: 1,
+        start_tilt: 0.0,
         ..climbing(Some(Measure::Q3))
     };
     let mut higher = 0;
-    for fingers in [vec![0, 1, 2], vec![0, 1, 2, 3]] {
-        for k_cm in [1.0, 0.0] {
-            let gains = Gains {
-                k_cm,
-                ..Gains::default()
-            };
-            let (one, _, m1, _) =
-                plan_climbing(&snap, &e, &fingers, gains.clone(), false, plain(1));
-            let (wide, _, m6, _) = plan_climbing(&snap, &e, &fingers, gains, false, plain(6));
-            let (q_one, q_wide) = (q3_on(&snap, &one), q3_on(&snap, &wide));
-            eprintln!(
-                "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} in {m1} moves of one ring, \
-                 {q_wide:.5} in {m6} up to six",
-                fingers.len()
-            );
-            assert!(
-                q_wide >= q_one,
-                "Q3 {q_wide} up to six rings < {q_one} with one"
-            );
-            higher += usize::from(q_wide > q_one);
-        }
+    for (fingers, gains) in three_and_four_fingers() {
+        let k_cm = gains.k_cm;
+        let (one, _, m1, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, plain(1));
+        let (wide, _, m6, _) = plan_climbing(&snap, &e, &fingers, gains, false, plain(6));
+        let (q_one, q_wide) = (q3_on(&snap, &one), q3_on(&snap, &wide));
+        eprintln!(
+            "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} in {m1} moves of one ring, \
+             {q_wide:.5} in {m6} up to six",
+            fingers.len()
+        );
+        assert!(
+            q_wide >= q_one,
+            "Q3 {q_wide} up to six rings < {q_one} with one"
+        );
+        higher += usize::from(q_wide > q_one);
     }
     assert!(higher > 0, "wider rings never got higher");
 }

@@ -46,7 +46,7 @@ mod follow;
 pub mod spline;
 mod timing;
 
-use crate::hand::{Hand, IkOptions};
+use crate::hand::{closing_palm, Hand, IkOptions};
 use crate::planner::{Grasp, SurfaceQuery};
 use crate::Vec3;
 use follow::follow;
@@ -392,71 +392,12 @@ impl<'h> TrajectoryGenerator<'h> {
         self.time(closing)
     }
 
-    /// The palm for the closed grasp: `last`'s, moved (up to 3 cm) so that the fingers reach
-    /// their contacts (fingertip spheres on them): up to 20 times against the fingers' mean
-    /// shortfall, each move kept while the worst finger falls less short; when a finger still
-    /// misses by more than 1 mm, the same from the palm turned about the approach axis by up to
-    /// ±20° (2.5° steps), keeping the turn that reaches best. The closing moves the palm there
-    /// as the offset shrinks.
+    /// The palm for the closed grasp: `last`'s, moved so that the fingers reach their contacts
+    /// (fingertip spheres on them) from the approach's last joints (`hand::closing_palm`). The
+    /// closing moves the palm there as the offset shrinks.
     fn closing_palm(&self, last: &Grasp) -> Isometry3<f64> {
-        let axis = nalgebra::Unit::new_normalize(last.palm.rotation * self.hand.approach_axis);
-        let (mut best, mut worst) = self.closing_shift(last, last.palm.rotation);
-        if worst > 1e-3 {
-            for k in (-8..=8).filter(|&k| k != 0) {
-                let turn = UnitQuaternion::from_axis_angle(&axis, (2.5 * k as f64).to_radians());
-                let (palm, w) = self.closing_shift(last, turn * last.palm.rotation);
-                if w < worst - 1e-6 {
-                    (best, worst) = (palm, w);
-                }
-            }
-        }
-        best
-    }
-
-    /// The palm with rotation `rotation` moved against the fingers' mean shortfall (see
-    /// `closing_palm`), and its worst finger's residual (m).
-    fn closing_shift(&self, last: &Grasp, rotation: UnitQuaternion<f64>) -> (Isometry3<f64>, f64) {
-        // from the approach's last joints only: a restart would find a palm the fingers reach
-        // only by changing branch during the closing
-        let ik = IkOptions {
-            restarts: 0,
-            max_step: 0.05,
-            ..IkOptions::default()
-        };
-        // the worst residual and the fingers' mean shortfall (world frame) with the palm at `at`
         let centres = self.centres(&last.contacts, &last.normals);
-        let reach = |at: &Vec3| {
-            let palm = Isometry3::from_parts(Translation3::from(*at), rotation);
-            let mut joints = self.joints.clone();
-            let (worst, short) = self
-                .hand
-                .reach(&palm, &self.fingers, &centres, &mut joints, &ik);
-            (
-                worst,
-                short.iter().sum::<Vec3>() / self.fingers.len() as f64,
-            )
-        };
-        let start = last.palm.translation.vector;
-        let mut at = start;
-        let (mut worst, mut mean) = reach(&at);
-        for _ in 0..20 {
-            if worst <= 1e-4 {
-                break;
-            }
-            let mut next = at - mean;
-            if (next - start).norm() > 0.03 {
-                next = start + (next - start) * (0.03 / (next - start).norm());
-            }
-            let (w, m) = reach(&next);
-            if w >= worst {
-                break;
-            }
-            (at, worst, mean) = (next, w, m);
-        }
-        (
-            Isometry3::from_parts(Translation3::from(at), rotation),
-            worst,
-        )
+        closing_palm(self.hand, &self.fingers, &last.palm, &centres, &self.joints).0
     }
 
     /// The fingertip centres on touch points `points` (m) with outward normals `normals`: the
