@@ -47,13 +47,25 @@ fn benches(c: &mut Criterion) {
         },
         ..PlannerParams::default()
     };
+    let one_start = PlannerParams {
+        ascent: Ascent {
+            starts: 1,
+            start_tilt: 0.0,
+            ..Ascent::default()
+        },
+        ..PlannerParams::default()
+    };
     for (name, params) in [
         (
             "planning on the final surface, paper (teddy, 3 fingers)",
             paper,
         ),
         (
-            "planning on the final surface, Q3 ascent (teddy, 3 fingers)",
+            "planning on the final surface, Q3 ascent from the paper's grasp (teddy, 3 fingers)",
+            one_start,
+        ),
+        (
+            "planning on the final surface, Q3 ascent from eight starts (teddy, 3 fingers)",
             PlannerParams::default(),
         ),
     ] {
