@@ -30,7 +30,7 @@ pub use fit::{hand_fits, HandFit};
 
 use crate::hand::{Hand, HandPreshape};
 use crate::membrane::Snapshot;
-use crate::planner::{angle_about, fingertip_clears_table, GraspPlane};
+use crate::planner::{angle_about, fingertip_clears_table, Ascent, GraspPlane};
 pub use crate::quality::Measure;
 use crate::quality::{
     bound_directions, cone_wrenches, grasp_quality, support_bound, Quality, QualityOptions,
@@ -72,8 +72,9 @@ impl Default for GlobalOptions {
             candidates: 40,
             random_grasps: 1000,
             through_center_of_mass: true,
-            plane_tolerance: 2e-3,
-            max_plane_tilt: 30f64.to_radians(),
+            // the local ascent's limits
+            plane_tolerance: Ascent::default().plane_tolerance,
+            max_plane_tilt: Ascent::default().max_plane_tilt,
             safety_distance: 0.02,
             reach_tolerance: 1e-3,
             quality: QualityOptions::default(),

@@ -206,7 +206,8 @@ fn rank(a: &Candidate, b: &Candidate) -> std::cmp::Ordering {
 
 impl Planner<'_> {
     /// The ascent (see the module documentation) from the last grasp of the history, on
-    /// `snap`, the surface at rest. Returns the moves made.
+    /// `snap`, the surface at rest. Returns the moves made and the value climbed to (the
+    /// measure less the crease penalty; −∞ without a measure).
     pub(super) fn ascend(&mut self, snap: &Snapshot) -> (usize, f64) {
         let ascent = self.params.ascent;
         let Some(measure) = ascent.measure else {

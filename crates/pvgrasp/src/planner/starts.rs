@@ -84,7 +84,8 @@ impl Planner<'_> {
                             return None;
                         }
                         let (moves, value) = planner.ascend(snap);
-                        Some((value, moves, planner))
+                        // a turned start's climb only where the hand closes on its contacts
+                        (angle == 0.0 || planner.closes()).then_some((value, moves, planner))
                     })
                 })
                 .collect();
@@ -93,13 +94,10 @@ impl Planner<'_> {
                 .filter_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
                 .collect()
         });
-        // the highest climb whose hand closes on its contacts (the paper's grasp's climb, the
-        // first, kept whatever); of equal ones the first
+        // the highest climb (the paper's grasp's, the first, kept whatever); of equal ones the
+        // first
         let Some((_, moves, best)) = climbs
             .into_iter()
-            .enumerate()
-            .filter(|(j, c)| *j == 0 || c.2.closes())
-            .map(|(_, c)| c)
             .reduce(|a, b| if b.0 > a.0 { b } else { a })
         else {
             return 0;
@@ -126,9 +124,9 @@ impl Planner<'_> {
             <= self.params.reach_tolerance
     }
 
-    /// Turns the contacts of `paper` by `angle` (rad) about the approach axis through c_m, on
-    /// the surface at rest, with via points every `TRAIL_SPACING` pushed on the history;
-    /// whether every one of them is a grasp the climb may start from.
+    /// Turns the contacts of `paper` by `angle` (rad) about `axis` through c_m, sliding on the
+    /// surface at rest, with via points every `TRAIL_SPACING` pushed on the history; whether
+    /// every one of them is a grasp the climb may start from (see the module documentation).
     fn turn(&mut self, snap: &Snapshot, paper: &Grasp, axis: &Unit<Vec3>, angle: f64) -> bool {
         let Some(rest) = self.rest.clone().filter(|q| q.step() == snap.step) else {
             return false;
