@@ -163,8 +163,7 @@ pub fn table_one(
             });
         }
     }
-    let ascent = &opts.planner.ascent;
-    let turns = ascent.starts.max(1) - 1 + if ascent.start_tilt > 0.0 { 4 } else { 0 };
+    let turns = opts.planner.ascent.other_starts();
     let local_method = if climbing {
         format!(
             "the parallel local plan (§V's forces, the sub-grid refinement), then a hill climb \

@@ -17,7 +17,8 @@
 //! 4. `random_grasps` random feasible grasps over all the grid points (so the result is never
 //!    worse than the best of them), then the 8 best grasps met refined: one contact at a time
 //!    moved to a point of its grid ring (up to `refine_rings` rings out when no nearer move
-//!    improves, as the local ascent) while the measure improves and the grasp stays feasible. The walk of stage 3 goes on until the bound falls below the 8th best.
+//!    improves, as the local ascent) while the measure improves and the grasp stays feasible.
+//!    The walk of stage 3 goes on until the bound falls below the 8th best.
 //!
 //! Every stage runs on all cores (rayon); the result does not depend on their number.
 

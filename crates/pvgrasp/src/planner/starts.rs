@@ -33,6 +33,17 @@ use crate::membrane::Snapshot;
 use crate::Vec3;
 use nalgebra::{Unit, UnitQuaternion};
 
+/// The tilted starts: each way about two axes.
+const TILTS: usize = 4;
+
+impl super::Ascent {
+    /// The starts besides the paper's grasp: `starts` − 1 turns, and the tilts when
+    /// `start_tilt` > 0.
+    pub fn other_starts(&self) -> usize {
+        self.starts.max(1) - 1 + if self.start_tilt > 0.0 { TILTS } else { 0 }
+    }
+}
+
 impl Planner<'_> {
     /// The ascent from every start (see the module documentation), the starts climbed in
     /// parallel; the moves of the climb taken.
@@ -66,6 +77,7 @@ impl Planner<'_> {
                 turns.push((a, -ascent.start_tilt));
             }
         }
+        debug_assert_eq!(turns.len(), 1 + ascent.other_starts());
         if ascent.measure.is_none() || turns.len() == 1 {
             // one start: the climb from the paper's grasp, here
             return self.ascend(snap).0;
