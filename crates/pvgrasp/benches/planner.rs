@@ -1,7 +1,8 @@
 //! Speed of the local grasp planner (§V) on the final surface of the built-in teddy bear
 //! (13 masks of 1280x960, n_s = 1,523): from the hand preshape to the planner's end, with three
 //! fingers, on one core (the paper's whole process: about 1.5 s; the target for planning: 5 ms),
-//! with the paper's planner alone and with the quality ascent that follows it by default.
+//! with the paper's planner alone, with the quality ascent that follows it by default, and with
+//! that ascent's pair moves (as `compare` climbs).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use pvgrasp::capture::{capture, CaptureOptions};
@@ -67,6 +68,17 @@ fn benches(c: &mut Criterion) {
         (
             "planning on the final surface, Q3 ascent from eight starts (teddy, 3 fingers)",
             PlannerParams::default(),
+        ),
+        (
+            "planning on the final surface, Q3 ascent from eight starts with pair moves \
+             (teddy, 3 fingers)",
+            PlannerParams {
+                ascent: Ascent {
+                    pair_ring: pvgrasp::global::compare::LOCAL_PAIR_RING,
+                    ..Ascent::default()
+                },
+                ..PlannerParams::default()
+            },
         ),
     ] {
         g.bench_function(name, |b| {

@@ -11,7 +11,7 @@ use super::{mesh_argument, write_json};
 use crate::output::Staged;
 use anyhow::{Context, Result};
 use pvgrasp::capture::capture;
-use pvgrasp::global::compare::{table_one, Table};
+use pvgrasp::global::compare::{table_one, Table, LOCAL_PAIR_RING};
 use pvgrasp::global::GlobalOptions;
 use pvgrasp::views::{self, LoadOptions};
 use serde_json::json;
@@ -29,6 +29,10 @@ pub struct Args {
     /// Candidate points of the global search's exhaustive stage.
     #[arg(long, default_value_t = 40)]
     pub candidates: usize,
+    /// The local climbs' pair moves, up to this many rings out (0: one contact at a time).
+    /// Overrides `[planner.ascent] pair_ring`, which `plan` leaves at 0.
+    #[arg(long, default_value_t = LOCAL_PAIR_RING)]
+    pub pair_ring: usize,
     #[command(flatten)]
     pub capture: CaptureArgs,
     #[command(flatten)]
@@ -110,7 +114,8 @@ pub fn run(args: Args) -> Result<()> {
     let p = &args.pipeline;
     let input = args.input.as_deref().expect("clap requires the input");
     let hand = p.hand.load()?;
-    let opts = p.planning.options(&hand, &config)?;
+    let mut opts = p.planning.options(&hand, &config)?;
+    opts.planner.ascent.pair_ring = args.pair_ring;
     let out = p.outputs.out.as_ref().expect("clap requires --out");
     let path = Path::new(input);
     let (object, posed, table) = if path.is_dir() || input.ends_with(".json") {

@@ -16,7 +16,7 @@ use crate::output::Staged;
 use anyhow::{Context, Result};
 use clap::Parser;
 use pvgrasp::capture::capture;
-use pvgrasp::global::compare::table_one;
+use pvgrasp::global::compare::{table_one, LOCAL_PAIR_RING};
 use pvgrasp::global::GlobalOptions;
 use pvgrasp::grasp::{GraspOptions, Mode};
 use pvgrasp::hand::Hand;
@@ -164,11 +164,13 @@ pub fn run(args: Args) -> Result<()> {
             ));
         }
         // Table I (§VII-C): the local parallel grasp against the global serial optimum
+        let mut local = GraspOptions::with_fingers(fingers);
+        local.planner.ascent.pair_ring = LOCAL_PAIR_RING;
         let table = table_one(
             &posed,
             views.table_plane,
             &hand,
-            &GraspOptions::with_fingers(fingers),
+            &local,
             &[1.0, 0.0],
             &GlobalOptions::default(),
         )

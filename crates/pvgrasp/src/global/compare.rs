@@ -11,6 +11,13 @@ use crate::silhouette::Silhouette;
 use crate::Vec3;
 use std::time::Instant;
 
+/// The pair moves of Table I's local climbs (`Ascent::pair_ring`), which `compare` and `demo`
+/// set: a climb of one measure under the plane limits is stuck after a few one-contact moves
+/// (on the bottle with 4 fingers at k_cm = 1, Q2 ended at 26% of the global optimum). `plan`
+/// climbs Q3 without them (0): over the corpus in simulation they raised the grasps' Q3 but
+/// held fewer (`Ascent::pair_ring`).
+pub const LOCAL_PAIR_RING: usize = 1;
+
 /// One row: a (k_cm, measure) pair.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct TableRow {
@@ -131,6 +138,8 @@ pub fn table_one(
                 // the limits the local climb keeps, so that both search the same grasps
                 plane_tolerance: opts.planner.ascent.plane_tolerance,
                 max_plane_tilt: opts.planner.ascent.max_plane_tilt,
+                // never a weaker search than the local climb's
+                refine_pair_ring: global.refine_pair_ring.max(opts.planner.ascent.pair_ring),
                 safety_distance: opts.planner.safety_distance,
                 reach_tolerance: opts.planner.reach_tolerance,
                 quality: opts.quality,
@@ -163,12 +172,24 @@ pub fn table_one(
             });
         }
     }
-    let turns = opts.planner.ascent.other_starts();
+    let ascent = &opts.planner.ascent;
+    let pairs = match ascent.pair_ring {
+        0 => "one contact at a time".to_string(),
+        1 => "one contact at a time, or two at once within a ring where one is stuck".into(),
+        r => format!("one contact at a time, or two at once within {r} rings where one is stuck"),
+    };
+    let starts = |k: f64| ascent.other_starts(k);
+    let others = if starts(1.0) == starts(0.0) {
+        starts(1.0).to_string()
+    } else {
+        format!("{} (with k_cm = 0: {})", starts(1.0), starts(0.0))
+    };
     let local_method = if climbing {
         format!(
             "the parallel local plan (§V's forces, the sub-grid refinement), then a hill climb \
-             of the row's measure over the membrane's grid from that grasp and {turns} turns of \
-             it, the highest kept (planner.ascent), one plan per measure"
+             of the row's measure over the membrane's grid ({pairs}) from that grasp and \
+             {others} other starts (turns, tilts and shifts of it), the highest kept \
+             (planner.ascent), one plan per measure"
         )
     } else {
         "the paper's parallel local plan (§V's forces, the sub-grid refinement): one grasp \

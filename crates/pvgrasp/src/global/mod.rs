@@ -12,13 +12,20 @@
 //! 3. Branch and bound: the subsets ranked by an upper bound of the measure (Q1 and Q2
 //!    themselves; for Q3 the support function of the cone wrenches' hull, min over 62 fixed
 //!    directions u of max_j u · w_j, which is never below ε); walked in that order, each
-//!    checked for the hand (see [`hand_fits`]) and measured exactly, until the next bound is
-//!    no better than the best found — the optimum over the subsets.
+//!    checked for the hand (the fingertip spheres apart at the contacts,
+//!    `hand::fingertips_apart`, then [`hand_fits`]) and measured exactly, until the next bound
+//!    is no better than the 8th best found — the optimum over the subsets.
 //! 4. `random_grasps` random feasible grasps over all the grid points (so the result is never
-//!    worse than the best of them), then the 8 best grasps met refined: one contact at a time
+//!    worse than the best of them), then the 32 best grasps met refined: one contact at a time
 //!    moved to a point of its grid ring (up to `refine_rings` rings out when no nearer move
-//!    improves, as the local ascent) while the measure improves and the grasp stays feasible.
-//!    The walk of stage 3 goes on until the bound falls below the 8th best.
+//!    improves, as the local ascent; first two contacts at once, each within
+//!    `refine_pair_ring` rings, while the ring is within it) while the measure improves and
+//!    the grasp stays feasible. Each step's trials are ranked by the measure's bound (for Q3
+//!    the support function over the facet normals of the current grasp's hull) and measured a
+//!    batch at a time, each hull given up once it is below the best (`epsilon_above`), until
+//!    the next bound is below the best the hand fits: the same step as measuring all.
+//!    Refining 32 grasps rather than 8 raised the bottle's global Q2 (k_cm = 0) from 0.5277 to
+//!    0.5470, above the local climb's 0.5371 (it had been below it).
 //!
 //! Every stage runs on all cores (rayon); the result does not depend on their number.
 
@@ -29,12 +36,14 @@ use sampling::{farthest_points, subsets};
 
 pub use fit::{hand_fits, HandFit};
 
-use crate::hand::{Hand, HandPreshape};
+use crate::hand::{fingertips_apart, Hand, HandPreshape};
 use crate::membrane::Snapshot;
-use crate::planner::{angle_about, fingertip_clears_table, Ascent, GraspPlane};
+use crate::planner::{angle_about, fingertip_clears_table, stage_moves, Ascent, GraspPlane};
+use crate::quality::hull::convex_hull;
 pub use crate::quality::Measure;
 use crate::quality::{
-    bound_directions, cone_wrenches, grasp_quality, support_bound, Quality, QualityOptions,
+    bound_directions, cone_wrenches, epsilon_above, grasp_quality, support_bound, Quality,
+    QualityOptions,
 };
 use crate::rng::SplitMix64;
 use crate::Vec3;
@@ -60,10 +69,12 @@ pub struct GlobalOptions {
     pub reach_tolerance: f64,
     pub quality: QualityOptions,
     pub seed: u64,
-    /// Whether the best grasps are refined over the grid (stage 4), and how many rings out a
-    /// contact may move when no move nearer improves the grasp.
+    /// Whether the best grasps are refined over the grid (stage 4), how many rings out a
+    /// contact may move when no move nearer improves the grasp, and up to how many rings out
+    /// two contacts move at once when one alone cannot (as the local ascent's `pair_ring`).
     pub refine: bool,
     pub refine_rings: usize,
+    pub refine_pair_ring: usize,
 }
 
 impl Default for GlobalOptions {
@@ -82,6 +93,7 @@ impl Default for GlobalOptions {
             seed: 0x9e37_79b9,
             refine: true,
             refine_rings: 6,
+            refine_pair_ring: 1,
         }
     }
 }
@@ -247,6 +259,22 @@ impl SearchInput<'_> {
             .evaluate(&p, &n, &self.center_of_mass, self.max_radius, &opts.quality)
     }
 
+    /// The searched measure at `points` when it is above `floor` (≥ 0), else `None`: for Q3
+    /// most hulls of grasps below it are given up before they are complete
+    /// (`quality::epsilon_above`).
+    fn value_above(&self, points: &[usize], opts: &GlobalOptions, floor: f64) -> Option<f64> {
+        let v = match opts.measure {
+            Measure::Q3 => {
+                let (p, n) = self.contacts(points);
+                let w = cone_wrenches(&p, &n, &self.center_of_mass, self.max_radius, &opts.quality)
+                    .ok()?;
+                epsilon_above(&w, floor.max(0.0))?
+            }
+            _ => self.value(points, opts)?,
+        };
+        (v > floor).then_some(v)
+    }
+
     /// The measure's upper bound at `points` (see the module docs).
     fn bound(&self, points: &[usize], opts: &GlobalOptions, directions: &[[f64; 6]]) -> f64 {
         match opts.measure {
@@ -266,6 +294,9 @@ impl SearchInput<'_> {
     /// The grasp at `points` (fingers' order) if the hand fits it: measured.
     fn score(&self, points: &[usize], opts: &GlobalOptions) -> Option<Scored> {
         let (p, n) = self.contacts(points);
+        if !fingertips_apart(&p, &n, self.hand.fingertip_radius) {
+            return None;
+        }
         let hand = hand_fits(
             self.hand,
             self.preshape,
@@ -283,7 +314,11 @@ impl SearchInput<'_> {
 }
 
 /// How many of the best grasps met are refined.
-const REFINED: usize = 8;
+const REFINED: usize = 32;
+
+/// The branch-and-bound walk of stage 3 stops when the next bound is no better than the
+/// `WALKED`-th best grasp met.
+const WALKED: usize = 8;
 
 /// `top` with `more` merged in: the `REFINED` best, best first, no grasp twice.
 fn keep_best(top: &mut Vec<Scored>, more: Vec<Scored>) {
@@ -324,7 +359,7 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
     let mut measured = 0;
     let batch = 4 * rayon::current_num_threads().max(1);
     for chunk in ranked.chunks(batch) {
-        if top.len() >= REFINED && chunk[0].0 <= top[REFINED - 1].value {
+        if top.len() >= WALKED && chunk[0].0 <= top[WALKED - 1].value {
             break;
         }
         measured += chunk.len();
@@ -364,9 +399,10 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
          membrane points above the table ({subsets_count} subsets whose plane is within {tilt:.0}° of \
          the hand preshape's grasp plane{through}), ranked by an upper bound \
          of {q} ({bound}) and walked by branch and bound with the exact {q} and the hand's reach \
-         (IK within {tol} mm at δ_f, joint limits, no finger collision; {measured} measured); \
-         plus {r} random feasible grasps over all {e} points; the {REFINED} best of all refined by \
-         moving one contact at a time to a grid point up to {rings} rings out while {q} improves \
+         (fingertips apart at the contacts, IK within {tol} mm at δ_f, joint limits, no finger \
+         collision; {measured} measured); plus {r} random feasible grasps over all {e} points; \
+         the {REFINED} best of all refined by moving one contact at a time to a grid point up to \
+         {rings} rings out, or two at once within {pair_rings} ring(s), while {q} improves \
          ({moves} moves in all)",
         k = candidates.len(),
         m = input.surface.positions.len(),
@@ -378,6 +414,7 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
         tol = opts.reach_tolerance * 1e3,
         r = opts.random_grasps,
         e = eligible.len(),
+        pair_rings = opts.refine_pair_ring,
         rings = opts.refine_rings,
     );
     Some(GlobalResult {
@@ -464,50 +501,115 @@ fn random_feasible(input: &SearchInput, opts: &GlobalOptions, eligible: &[usize]
 
 /// Moves one contact at a time to a grid point of its ring (Fig. 7) while the measure improves
 /// and the grasp stays feasible (the order and the c_m constraint kept) — when no move one ring
-/// out improves it, to the points two rings out, and so on up to `refine_rings` (as the local
-/// ascent climbs); at most 500 moves.
+/// out improves it, two contacts at once within one ring (up to `refine_pair_ring`), then the
+/// points two rings out, and so on up to `refine_rings` (as the local ascent climbs); at most
+/// 500 moves.
 fn refine(input: &SearchInput, opts: &GlobalOptions, mut best: Scored) -> (Scored, usize) {
-    let grid = &input.surface.grid;
     let mut moves = 0;
-    let mut ring_out = 1;
+    let (mut ring_out, mut pairs) = (1, false);
     while opts.refine && moves < 500 {
-        let trials: Vec<Vec<usize>> = (0..best.points.len())
-            .flat_map(|i| {
-                let points = best.points.clone();
-                grid.ring_at(points[i], ring_out).into_iter().map(move |k| {
-                    let mut p = points.clone();
-                    p[i] = k;
-                    p
-                })
-            })
-            .filter(|p| {
-                input.ordered(p).is_some_and(|o| {
-                    // the same cyclic order
-                    let at = o.iter().position(|&k| k == p[0]).unwrap_or(0);
-                    (0..p.len()).all(|i| o[(at + i) % p.len()] == p[i])
-                }) && input.through_center(p, opts)
-            })
-            .collect();
-        let better = trials
-            .par_iter()
-            .filter_map(|p| input.score(p, opts))
-            .filter(|s| s.value > best.value)
-            .max_by(|a, b| {
-                a.value
-                    .total_cmp(&b.value)
-                    .then_with(|| b.points.cmp(&a.points))
-            });
-        match better {
+        let trials = refinement_trials(input, opts, &best.points, ring_out, pairs);
+        match best_fitting(input, opts, trials, &best) {
             Some(s) => {
                 best = s;
                 moves += 1;
-                ring_out = 1;
+                (ring_out, pairs) = (1, false);
             }
-            None if ring_out < opts.refine_rings => ring_out += 1,
+            None if !pairs && ring_out <= opts.refine_pair_ring => pairs = true,
+            None if ring_out < opts.refine_rings => (ring_out, pairs) = (ring_out + 1, false),
             None => break,
         }
     }
     (best, moves)
+}
+
+/// The grasps one stage of the refinement tries from `points` (see [`refine`]): each contact
+/// moved to a point of its ring `ring_out`, or with `pairs` every two within `ring_out` rings;
+/// the fingers' cyclic order and the plane constraints kept.
+fn refinement_trials(
+    input: &SearchInput,
+    opts: &GlobalOptions,
+    points: &[usize],
+    ring_out: usize,
+    pairs: bool,
+) -> Vec<Vec<usize>> {
+    stage_moves(&input.surface.grid, points, ring_out, pairs)
+        .into_iter()
+        .map(|m| {
+            let mut p = points.to_vec();
+            for (i, k) in m {
+                p[i] = k;
+            }
+            p
+        })
+        .filter(|p| {
+            input.ordered(p).is_some_and(|o| {
+                // the same cyclic order
+                let at = o.iter().position(|&k| k == p[0]).unwrap_or(0);
+                (0..p.len()).all(|i| o[(at + i) % p.len()] == p[i])
+            }) && input.through_center(p, opts)
+        })
+        .collect()
+}
+
+/// Of `trials` (grid points, the fingers' order), the one of the highest measure above that
+/// of `best` that the hand fits (of equal ones the lowest points): the trials ranked by the
+/// measure's upper bound (for Q3 the support function over the facet normals of `best`'s hull,
+/// which a move of one or two contacts barely changes), then measured and checked for the hand
+/// a batch at a time until the next bound is below the best found.
+fn best_fitting(
+    input: &SearchInput,
+    opts: &GlobalOptions,
+    trials: Vec<Vec<usize>>,
+    best: &Scored,
+) -> Option<Scored> {
+    let directions = match opts.measure {
+        Measure::Q3 => {
+            let (p, n) = input.contacts(&best.points);
+            cone_wrenches(
+                &p,
+                &n,
+                &input.center_of_mass,
+                input.max_radius,
+                &opts.quality,
+            )
+            .ok()
+            .and_then(|w| convex_hull(&w).ok())
+            .map_or_else(bound_directions, |f| f.iter().map(|f| f.normal).collect())
+        }
+        _ => Vec::new(),
+    };
+    let mut ranked: Vec<(f64, Vec<usize>)> = trials
+        .into_par_iter()
+        .map(|p| (input.bound(&p, opts, &directions), p))
+        .filter(|(b, _)| *b > best.value)
+        .collect();
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.cmp(&b.1)));
+    let batch = 4 * rayon::current_num_threads().max(1);
+    let mut found: Option<Scored> = None;
+    for chunk in ranked.chunks(batch) {
+        let floor = found.as_ref().map_or(best.value, |f| f.value);
+        if chunk[0].0 < floor {
+            break;
+        }
+        let scored: Vec<Scored> = chunk
+            .par_iter()
+            .filter_map(|(_, p)| {
+                // (of equal values the lowest points are kept)
+                let v = input.value_above(p, opts, best.value)?;
+                (v >= floor).then(|| input.score(p, opts)).flatten()
+            })
+            .collect();
+        for s in scored {
+            let better = found
+                .as_ref()
+                .is_none_or(|f| s.value > f.value || (s.value == f.value && s.points < f.points));
+            if better {
+                found = Some(s);
+            }
+        }
+    }
+    found
 }
 
 #[cfg(test)]

@@ -84,12 +84,80 @@ fn branch_and_bound_finds_the_best_subset_and_beats_random_grasps() {
         "{} < {best_random}",
         found.value
     );
-    // the result obeys the constraints: the hand fits, the plane is through c_m
+    // the result obeys the constraints: the fingertips apart at the contacts, the hand fits,
+    // the plane is through c_m
     let (p, n) = (found.contacts.clone(), found.normals.clone());
+    assert!(fingertips_apart(&p, &n, hand.fingertip_radius));
     assert!(hand_fits(&hand, &pre, &p, &n, 0.02, 1e-3).is_some());
     let plane = GraspPlane::fit(&p, &Vec3::z());
     assert!((c - plane.centroid).dot(&plane.normal).abs() <= 2e-3);
     assert!(found.search.contains("farthest-point"));
+}
+
+/// The refinement's step, ranked by the measure's bound and measured a batch at a time, takes
+/// the move that measuring every trial would (the best the hand fits); and pair moves, tried
+/// where the one-contact refinement of one ring stops, never end it lower.
+#[test]
+fn refinement_takes_the_best_fitting_move_and_pairs_never_end_lower() {
+    let (snap, c, rho, hand, pre) = setup(4);
+    let input = SearchInput::new(&snap, c, rho, &hand, &pre, TABLE);
+    let mut higher = 0;
+    for measure in Measure::ALL {
+        let opts = GlobalOptions {
+            measure,
+            candidates: 12,
+            random_grasps: 100,
+            refine: false,
+            plane_tolerance: 5e-3,
+            ..GlobalOptions::default()
+        };
+        let found = global_search(&input, &opts).unwrap();
+        let start = input.score(&found.points, &opts).unwrap();
+        for pairs in [false, true] {
+            let trials = refinement_trials(&input, &opts, &start.points, 1, pairs);
+            assert!(!trials.is_empty(), "{measure:?}: no trials");
+            let brute = trials
+                .iter()
+                .filter_map(|p| input.score(p, &opts))
+                .filter(|s| s.value > start.value)
+                .max_by(|a, b| {
+                    a.value
+                        .total_cmp(&b.value)
+                        .then_with(|| b.points.cmp(&a.points))
+                });
+            let ranked = best_fitting(&input, &opts, trials, &start);
+            assert_eq!(
+                ranked.map(|s| s.points),
+                brute.map(|s| s.points),
+                "{measure:?}, pairs {pairs}"
+            );
+        }
+        let single = GlobalOptions {
+            refine: true,
+            refine_rings: 1,
+            refine_pair_ring: 0,
+            ..opts.clone()
+        };
+        let paired = GlobalOptions {
+            refine_pair_ring: 1,
+            ..single.clone()
+        };
+        let (a, _) = refine(&input, &single, start.clone());
+        let (b, _) = refine(&input, &paired, start);
+        eprintln!(
+            "{measure:?}: refined {:.5} one contact at a time, {:.5} with pairs",
+            a.value, b.value
+        );
+        assert!(
+            b.value >= a.value,
+            "{measure:?}: {} with pairs < {}",
+            b.value,
+            a.value
+        );
+        assert!(input.plane_constraints_hold(&input.contacts(&b.points).0, &paired));
+        higher += usize::from(b.value > a.value);
+    }
+    assert!(higher > 0, "pair moves never refined higher");
 }
 
 #[test]

@@ -459,3 +459,31 @@ fn bad_hands_give_clear_errors() {
     );
     assert!(e.contains("t_slide") && e.contains("not supported"), "{e}");
 }
+
+/// Fingertip spheres at the contacts: two side by side on one face, 12 mm apart with a radius
+/// of 10 mm, overlap; the same two points pinching a 12 mm plate from both faces do not, nor do
+/// points 25 mm apart on one face; the check is the same in any order of the contacts.
+#[test]
+fn fingertips_apart_tells_side_by_side_from_a_pinch() {
+    let r = 0.01;
+    let a = Vec3::new(0.0, 0.0, 0.0);
+    let up = Vec3::z();
+    let side = Vec3::new(0.012, 0.0, 0.0);
+    assert!(!fingertips_apart(&[a, side], &[up, up], r));
+    assert!(!fingertips_apart(&[side, a], &[up, up], r));
+    // a plate 12 mm thick between the two faces: centres 32 mm apart
+    let below = Vec3::new(0.0, 0.0, -0.012);
+    assert!(fingertips_apart(&[a, below], &[up, -up], r));
+    let far = Vec3::new(0.025, 0.0, 0.0);
+    assert!(fingertips_apart(
+        &[a, far, Vec3::new(0.0, 0.025, 0.0)],
+        &[up; 3],
+        r
+    ));
+    // one pair of three too close
+    assert!(!fingertips_apart(
+        &[a, far, Vec3::new(0.025, 0.005, 0.0)],
+        &[up; 3],
+        r
+    ));
+}

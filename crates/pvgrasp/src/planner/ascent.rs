@@ -28,9 +28,32 @@
 //! to climb; the ascent climbs the hull's smallest facet offset instead
 //! (`quality::signed_epsilon`: ε inside, minus how far outside the origin is).
 //!
-//! The climb is made from several starts (`starts`, 4, and `start_tilt`, 15°; `starts.rs`):
-//! the paper's grasp, three turns of it about the approach axis and four tilts; the highest
-//! climb is the plan.
+//! The climb is made from several starts (`starts`, 4, `start_tilt`, 15°, and `start_shift`,
+//! 0.4 ρ; `starts.rs`): the paper's grasp, three turns of it about the approach axis, four
+//! tilts and, with k_cm = 0, two shifts; the highest climb is the plan.
+//!
+//! A candidate must also leave the fingertip spheres apart at the contacts
+//! (`hand::fingertips_apart`): the finger check is made at the standoff δ_f, where two
+//! fingertips on nearby points of diverging normals still clear each other, though they could
+//! not both touch there. (Over the corpus it changed no grasp; in the global search it
+//! removed the teddy's k_cm = 0 Q2 optimum, three contacts within 12 mm on its head.)
+//!
+//! **Pair moves** (`pair_ring`, off by default; `compare` turns them on): where no move of one
+//! contact r rings out is taken (r up to `pair_ring`), every two contacts move at once, each
+//! within r rings, before the search looks farther out; of those that could improve the
+//! measure the `pair_candidates` (16) best by value or bound are measured and tried for the
+//! hand. Under the plane limits one contact can hardly move alone: on the bottle with 4
+//! fingers at k_cm = 1 the Q1 and Q2 climbs stopped after 2–13 moves with every improving
+//! move refused for the c_m limit or the hand, Q2 at 26% of the global optimum; with pair
+//! moves, 101%. They are off in `plan` because over the corpus in simulation they raised the
+//! grasps' Q3 (mean 0.142 → 0.145 with 3 fingers, 0.184 → 0.196 with 4) but held fewer:
+//! genus-0 grasps held of 50 with 3 / 4 fingers, 44 / 46 against 46 / 47 at 1280x960, and
+//! 41 / 45 against 44 / 47 at 640x480 — the grasps lost to misjudged normals (the membrane's
+//! 27–53° off the object's), where a higher Q3 on the reconstruction is not a firmer grasp of
+//! the object. Tried and rejected: pair moves only where a one-contact move improving the
+//! measure was refused for the plane limits (44 / 48 at 1280x960, and Table I lower: the
+//! teddy's k_cm = 0 Q2 89% → 70%); two rings (slower, no higher); pair moves only after one
+//! contact has tried every ring up to `max_ring` (the teddy's k_cm = 0 Q2 92% → 72%).
 //!
 //! Two departures from a plain one-ring climb, both measured over the corpus in simulation
 //! (`pvgrasp eval ../shared/objects/objects.json`, genus-0 objects, grasps held of 50 with 3
@@ -78,8 +101,8 @@
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
 
 use super::{fingertip_clears_table, keeps_order, Grasp, GraspPlane, Planner};
-use crate::hand::fingers_collide;
-use crate::membrane::Snapshot;
+use crate::hand::{fingers_collide, fingertips_apart};
+use crate::membrane::{Grid, Snapshot};
 use crate::quality::hull::convex_hull;
 use crate::quality::{
     bound_directions, cone_wrenches, epsilon_above, signed_epsilon, support_bound, Measure,
@@ -106,6 +129,16 @@ pub struct Ascent {
     /// How many rings out a contact may move when no move one ring out improves the grasp
     /// (1: the paper's neighbourhood of Fig. 7 only).
     pub max_ring: usize,
+    /// Pair moves: when no move of one contact `r` rings out (`r` up to this) is taken, two
+    /// contacts move at once, each within `r` rings, before the contacts look farther out (0,
+    /// the default: one contact at a time only; `compare` climbs with 1, see
+    /// `global::compare::LOCAL_PAIR_RING`). Under the plane limits (with k_cm > 0 within
+    /// `plane_tolerance` of c_m, and within `max_plane_tilt`) one contact can hardly move
+    /// without another.
+    pub pair_ring: usize,
+    /// Of a stage's pair moves that could improve the measure, how many (the best by value, or
+    /// by the bound of Q3) are measured exactly and tried for the hand.
+    pub pair_candidates: usize,
     /// How many starts the climb is made from: the paper's grasp and that grasp turned about
     /// the approach axis by fractions of a finger slot (`starts.rs`); the highest climb is
     /// taken (1: the paper's grasp only).
@@ -113,6 +146,9 @@ pub struct Ascent {
     /// More starts: the paper's grasp tilted by this angle (rad) each way about two axes in
     /// the preshape's grasp plane through c_m (0: none).
     pub start_tilt: f64,
+    /// More starts where k_cm = 0 (no c_m constraint): the paper's grasp moved along the
+    /// normal of the preshape's grasp plane each way by this share of ρ (0: none).
+    pub start_shift: f64,
     /// The crease (`Snapshot::crease_angle`, rad) above which a contact's normal is not
     /// trusted, and the measure's penalty per radian of crease above it at each contact
     /// (0: none).
@@ -131,8 +167,11 @@ impl Default for Ascent {
             plane_tolerance: 2e-3,
             max_plane_tilt: 30f64.to_radians(),
             max_ring: 6,
+            pair_ring: 0,
+            pair_candidates: 16,
             starts: 4,
             start_tilt: 15f64.to_radians(),
+            start_shift: 0.4,
             crease_threshold: 60f64.to_radians(),
             crease_penalty: 0.3,
             quality: QualityOptions::default(),
@@ -186,22 +225,73 @@ fn on_boundary(wide: f64) -> f64 {
 /// The spacing of the via points along a move (m).
 pub(super) const TRAIL_SPACING: f64 = 2e-3;
 
-/// A candidate grasp of the ascent: which contact moves to which grid point, and its value
-/// (`exact`) or an upper bound of it.
+/// A candidate grasp of the ascent: which contacts move to which grid points (one contact, or
+/// two in a pair move), and its value (`exact`) or an upper bound of it.
 struct Candidate {
-    contact: usize,
-    point: usize,
+    moves: Vec<(usize, usize)>,
     value: f64,
     exact: bool,
 }
 
 /// The order candidates are taken in: by value, a bound before an exact value equal to it
-/// (it might be better), then the lower (contact, point).
+/// (it might be better), then the lower (contact, point) moves.
 fn rank(a: &Candidate, b: &Candidate) -> std::cmp::Ordering {
     a.value
         .total_cmp(&b.value)
         .then_with(|| b.exact.cmp(&a.exact))
-        .then_with(|| (b.contact, b.point).cmp(&(a.contact, a.point)))
+        .then_with(|| b.moves.cmp(&a.moves))
+}
+
+/// The moves of one stage of the ascent from the contacts at grid points `at`: with `pairs`
+/// false, each contact to each point of its ring `ring_out` (of `grid`); with `pairs`, every two
+/// contacts at once, each to a point within `ring_out` rings and at least one of them exactly
+/// `ring_out` out (the nearer pairs were tried at the stages before). No two contacts on one
+/// point.
+pub(crate) fn stage_moves(
+    grid: &Grid,
+    at: &[usize],
+    ring_out: usize,
+    pairs: bool,
+) -> Vec<Vec<(usize, usize)>> {
+    let free = |moves: &[(usize, usize)]| {
+        moves.iter().all(|&(i, k)| {
+            !at.iter().enumerate().any(|(j, &a)| j != i && a == k)
+                && moves.iter().all(|&(j, l)| j == i || l != k)
+        })
+    };
+    if !pairs {
+        return (0..at.len())
+            .flat_map(|i| {
+                grid.ring_at(at[i], ring_out)
+                    .into_iter()
+                    .map(move |k| vec![(i, k)])
+            })
+            .filter(|m| free(m))
+            .collect();
+    }
+    // each contact's points within `ring_out` rings, with their ring
+    let within: Vec<Vec<(usize, usize)>> = at
+        .iter()
+        .map(|&a| {
+            (1..=ring_out)
+                .flat_map(|r| grid.ring_at(a, r).into_iter().map(move |k| (r, k)))
+                .collect()
+        })
+        .collect();
+    let mut moves = Vec::new();
+    for i in 0..at.len() {
+        for j in i + 1..at.len() {
+            for &(ri, ki) in &within[i] {
+                for &(rj, kj) in &within[j] {
+                    let m = vec![(i, ki), (j, kj)];
+                    if ri.max(rj) == ring_out && free(&m) {
+                        moves.push(m);
+                    }
+                }
+            }
+        }
+    }
+    moves
 }
 
 impl Planner<'_> {
@@ -275,18 +365,11 @@ impl Planner<'_> {
         let mut current = start;
         let mut value = value_of(&current.contacts, &current.normals) - penalty(&at);
         let mut moves = 0;
-        // how many rings out the candidates lie: 1, then (no move there improving) farther
-        let mut ring_out = 1;
+        // how many rings out the candidates lie: 1, then (no move there improving) farther;
+        // and whether two contacts move at once (after one alone, up to `pair_ring`)
+        let (mut ring_out, mut pairs) = (1, false);
         while moves < ascent.max_moves {
-            let tried: Vec<(usize, usize)> = (0..at.len())
-                .flat_map(|i| {
-                    snap.grid
-                        .ring_at(at[i], ring_out)
-                        .into_iter()
-                        .map(move |k| (i, k))
-                })
-                .filter(|&(i, k)| !at.iter().enumerate().any(|(j, &a)| j != i && a == k))
-                .collect();
+            let tried = stage_moves(&snap.grid, &at, ring_out, pairs);
             // inside the hull, Q3's candidates are ranked by an upper bound of ε first and
             // measured exactly only while one could still be the best (lazily, best first:
             // the same order as measuring all, for a fraction of the hulls)
@@ -304,26 +387,52 @@ impl Planner<'_> {
             } else {
                 Vec::new()
             };
-            // the current grasp with contact i moved to grid point k
-            let moved_to =
-                |i: usize, k: usize| moved(&current, i, snap.positions[k], snap.normals[k]);
-            let penalty_moved = |i: usize, k: usize| {
+            // the current grasp with contact i moved to grid point k, for each (i, k) of `m`
+            let moved_to = |m: &[(usize, usize)]| {
+                let (mut contacts, mut normals) =
+                    (current.contacts.clone(), current.normals.clone());
+                for &(i, k) in m {
+                    (contacts[i], normals[i]) = (snap.positions[k], snap.normals[k]);
+                }
+                (contacts, normals)
+            };
+            let penalty_moved = |m: &[(usize, usize)]| {
                 let mut points = at.clone();
-                points[i] = k;
+                for &(i, k) in m {
+                    points[i] = k;
+                }
                 penalty(&points)
+            };
+            // the grasp's value with the moves `m` (bounded: Q3 inside the hull, where only an
+            // ε above `floor` improves)
+            let exact = |m: &[(usize, usize)]| {
+                let (contacts, normals) = moved_to(m);
+                let penalty = penalty_moved(m);
+                if bounded {
+                    wrenches(&contacts, &normals)
+                        .ok()
+                        .and_then(|w| epsilon_above(&w, floor + penalty))
+                        .unwrap_or(f64::NEG_INFINITY)
+                        - penalty
+                } else {
+                    value_of(&contacts, &normals) - penalty
+                }
             };
             let mut pending: Vec<Candidate> = tried
                 .into_iter()
-                .filter_map(|(i, k)| {
-                    let (p, v) = (snap.positions[k], snap.normals[k]);
-                    if !fingertip_clears_table(table, &p, &v, radius)
-                        || rest.as_ref().is_some_and(|q| !q.fits(&p, &v, delta))
-                    {
+                .filter_map(|m| {
+                    let misfit = |&(_, k): &(usize, usize)| {
+                        let (p, v) = (snap.positions[k], snap.normals[k]);
+                        !fingertip_clears_table(table, &p, &v, radius)
+                            || rest.as_ref().is_some_and(|q| !q.fits(&p, &v, delta))
+                    };
+                    if m.iter().any(misfit) {
                         return None;
                     }
-                    let (contacts, normals) = moved_to(i, k);
+                    let (contacts, normals) = moved_to(&m);
                     let (distance, tilt) = plane_of(&contacts);
-                    if !keeps_order(&contacts, &c_m, &approach)
+                    if !fingertips_apart(&contacts, &normals, radius)
+                        || !keeps_order(&contacts, &c_m, &approach)
                         || (through_center && distance > plane_limit)
                         || tilt > tilt_limit
                     {
@@ -333,29 +442,26 @@ impl Planner<'_> {
                         upper_bound(&contacts, &normals, &directions)
                     } else {
                         value_of(&contacts, &normals)
-                    } - penalty_moved(i, k);
+                    } - penalty_moved(&m);
                     improves(value).then_some(Candidate {
-                        contact: i,
-                        point: k,
+                        moves: m,
                         value,
                         exact: !bounded,
                     })
                 })
                 .collect();
+            // of the pair moves, only the best by value or bound (hundreds improve the bound)
+            if pairs && pending.len() > ascent.pair_candidates {
+                pending.sort_by(|a, b| rank(b, a));
+                pending.truncate(ascent.pair_candidates);
+            }
             let better = std::iter::from_fn(|| loop {
                 let best = (0..pending.len()).max_by(|&a, &b| rank(&pending[a], &pending[b]))?;
                 let mut c = pending.swap_remove(best);
                 if c.exact {
                     return Some(c);
                 }
-                let (contacts, normals) = moved_to(c.contact, c.point);
-                let penalty = penalty_moved(c.contact, c.point);
-                // (bounded: Q3 inside the hull, where only an ε above `floor` improves)
-                c.value = wrenches(&contacts, &normals)
-                    .ok()
-                    .and_then(|w| epsilon_above(&w, floor + penalty))
-                    .unwrap_or(f64::NEG_INFINITY)
-                    - penalty;
+                c.value = exact(&c.moves);
                 c.exact = true;
                 if improves(c.value) {
                     pending.push(c);
@@ -363,9 +469,11 @@ impl Planner<'_> {
             });
             let mut taken = None;
             for c in better {
-                let (contacts, normals) = moved_to(c.contact, c.point);
+                let (contacts, normals) = moved_to(&c.moves);
                 let saved = self.points.clone();
-                self.points[c.contact] = c.point;
+                for &(i, k) in &c.moves {
+                    self.points[i] = k;
+                }
                 let trial = self.evaluate_at(snap, contacts, normals);
                 if self.hand_holds(&trial, reach_limit) {
                     taken = Some((c, trial));
@@ -375,22 +483,38 @@ impl Planner<'_> {
                 self.restore(&current);
             }
             let Some((c, grasp)) = taken else {
+                if !pairs && ring_out <= ascent.pair_ring {
+                    pairs = true;
+                    continue;
+                }
                 if ring_out < ascent.max_ring {
-                    ring_out += 1;
+                    (ring_out, pairs) = (ring_out + 1, false);
                     continue;
                 }
                 break;
             };
-            ring_out = 1;
-            // via points every TRAIL_SPACING along the move, on the surface at rest, so that
-            // the trajectories follow the surface between grid points
+            (ring_out, pairs) = (1, false);
+            // via points every TRAIL_SPACING along the move (of the contact that moves
+            // farther), on the surface at rest, so that the trajectories follow the surface
+            // between grid points
             if let Some(q) = &rest {
-                let (from, to) = (current.contacts[c.contact], grasp.contacts[c.contact]);
-                let parts = ((to - from).norm() / TRAIL_SPACING).floor() as usize;
+                let way = |i: usize| (current.contacts[i], grasp.contacts[i]);
+                let longest = c
+                    .moves
+                    .iter()
+                    .map(|&(i, _)| (way(i).1 - way(i).0).norm())
+                    .fold(0.0, f64::max);
+                let parts = (longest / TRAIL_SPACING).floor() as usize;
                 self.restore(&current);
                 for s in 1..parts {
-                    let on = q.project(&(from + (to - from) * (s as f64 / parts as f64)));
-                    let (contacts, normals) = moved(&current, c.contact, on.point, on.normal);
+                    let t = s as f64 / parts as f64;
+                    let (mut contacts, mut normals) =
+                        (current.contacts.clone(), current.normals.clone());
+                    for &(i, _) in &c.moves {
+                        let (from, to) = way(i);
+                        let on = q.project(&(from + (to - from) * t));
+                        (contacts[i], normals[i]) = (on.point, on.normal);
+                    }
                     let via = self.evaluate_at(snap, contacts, normals);
                     self.history.push(Grasp {
                         iteration: self.iterations,
@@ -399,7 +523,9 @@ impl Planner<'_> {
                 }
                 self.restore(&grasp);
             }
-            at[c.contact] = c.point;
+            for &(i, k) in &c.moves {
+                at[i] = k;
+            }
             value = c.value;
             moves += 1;
             current = grasp;
@@ -437,15 +563,6 @@ pub(super) fn plane_offsets(
         (c_m - plane.centroid).dot(&plane.normal).abs(),
         plane.tilt_from(preshape_normal),
     )
-}
-
-/// The contacts and normals of `grasp` with contact `i` moved to `point` (m), outward normal
-/// `normal`.
-fn moved(grasp: &Grasp, i: usize, point: Vec3, normal: Vec3) -> (Vec<Vec3>, Vec<Vec3>) {
-    let (mut contacts, mut normals) = (grasp.contacts.clone(), grasp.normals.clone());
-    contacts[i] = point;
-    normals[i] = normal;
-    (contacts, normals)
 }
 
 /// The index of the point of `positions` nearest `p`.

@@ -53,6 +53,7 @@ mod refine;
 pub use refine::Pin;
 mod ascent;
 mod starts;
+pub(crate) use ascent::stage_moves;
 pub use ascent::Ascent;
 mod params;
 pub use params::{LengthUnit, PlannerParams};

@@ -1,21 +1,25 @@
 //! Beyond the paper: the ascent (`ascent.rs`) from more than one start (`Ascent::starts`,
-//! `Ascent::start_tilt`).
+//! `Ascent::start_tilt`, `Ascent::start_shift`).
 //!
-//! A hill climb of a quality measure ends at the first local optimum above where it starts, and
-//! the paper's grasp is one start only: planar, equilateral, centred on c_m, turned about the
-//! approach axis wherever the forces left it. The other starts are that grasp turned about the
-//! approach axis through c_m by the fractions j / `starts` (j = 1 … `starts` − 1) of one finger
-//! slot, 2π / n_f (past half a slot, the other way round: a turn by a whole slot gives the
-//! same contacts to other fingers), and tilted by ± `start_tilt` about two axes of the
-//! preshape's grasp plane through c_m. The contacts slide there along the surface at rest (in
-//! steps of 0.5 mm, each turned point projected back on the surface), and a start is kept when
-//! no contact jumps (across a valley of the surface), the hand holds every via point (2 mm
-//! apart) of the way, the fingertips clear the table and fit beside the surface, and the grasp
-//! plane keeps the constraints the climb keeps (near c_m with k_cm > 0, within `max_plane_tilt`
-//! of the preshape's; or no farther than the paper's grasp). Each start is climbed on a thread
-//! of its own; the grasp of the highest climb is the plan, and its trajectory follows the way to
-//! its start and then its climb. `starts = 1` with `start_tilt = 0` is the one climb from the
-//! paper's grasp.
+//! A hill climb of a quality measure ends at the first local optimum above where it starts, and the
+//! paper's grasp is one start only: planar, equilateral, centred on c_m, turned about the approach
+//! axis wherever the forces left it. The other starts are that grasp turned about the approach axis
+//! through c_m by the fractions j / `starts` (j = 1 … `starts` − 1) of one finger slot, 2π / n_f
+//! (past half a slot, the other way round: a turn by a whole slot gives the same contacts to other
+//! fingers), tilted by ± `start_tilt` about two axes of the preshape's grasp plane through c_m, and
+//! — with k_cm = 0 only, since a shifted plane leaves c_m — shifted along that plane's normal by ±
+//! `start_shift` ρ (the frictionless measures reward contacts far from c_m: on the teddy at k_cm =
+//! 0 the Q2 optimum holds the head, and the climb from its middle reached 71% of it, from the
+//! shifted start 92%; the bottle's Q1 optimum has a finger on the cap, 46% → 97%: `pvgrasp demo`,
+//! with its pair moves). The contacts slide there along the surface at rest (in steps of 0.5 mm,
+//! each turned point projected back on the surface), and a start is kept when no contact jumps
+//! (across a valley of the surface), the hand holds every via point (2 mm apart) of the way, the
+//! fingertips clear the table and fit beside the surface, and the grasp plane keeps the constraints
+//! the climb keeps (near c_m with k_cm > 0, within `max_plane_tilt` of the preshape's; or no
+//! farther than the paper's grasp). Each start is climbed on a thread of its own; the grasp of the
+//! highest climb is the plan, and its trajectory follows the way to its start and then its climb.
+//! `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one climb from the paper's
+//! grasp.
 //!
 //! Measured with `pvgrasp eval ../shared/objects/objects.json` (genus-0 grasps held, of 50 with
 //! 3 fingers / 50 with 4, at 1280x960 and at 640x480): one start 45 / 45 and 44 / 47; four
@@ -36,11 +40,29 @@ use nalgebra::{Unit, UnitQuaternion};
 /// The tilted starts: each way about two axes.
 const TILTS: usize = 4;
 
+/// The shifted starts: each way along the preshape's plane normal.
+const SHIFTS: usize = 2;
+
+/// The way from the paper's grasp to a start: turned by `angle` (rad) about `axis` through c_m,
+/// then moved by `shift` (m).
+#[derive(Clone, Copy)]
+struct Way {
+    axis: Unit<Vec3>,
+    angle: f64,
+    shift: Vec3,
+}
+
 impl super::Ascent {
-    /// The starts besides the paper's grasp: `starts` − 1 turns, and the tilts when
-    /// `start_tilt` > 0.
-    pub fn other_starts(&self) -> usize {
-        self.starts.max(1) - 1 + if self.start_tilt > 0.0 { TILTS } else { 0 }
+    /// The starts besides the paper's grasp: `starts` − 1 turns, the tilts when `start_tilt`
+    /// > 0, and with `k_cm` = 0 the shifts when `start_shift` > 0.
+    pub fn other_starts(&self, k_cm: f64) -> usize {
+        self.starts.max(1) - 1
+            + if self.start_tilt > 0.0 { TILTS } else { 0 }
+            + if self.start_shift > 0.0 && k_cm == 0.0 {
+                SHIFTS
+            } else {
+                0
+            }
     }
 }
 
@@ -54,11 +76,16 @@ impl Planner<'_> {
         let ascent = self.params.ascent;
         let slot = std::f64::consts::TAU / paper.contacts.len() as f64;
         let axis = Unit::new_normalize(self.approach);
-        // (axis, angle) of each start's turn; the paper's grasp first
-        let mut turns: Vec<(Unit<Vec3>, f64)> = (0..ascent.starts.max(1))
+        // the way to each start; the paper's grasp first
+        let turn = |axis, angle| Way {
+            axis,
+            angle,
+            shift: Vec3::zeros(),
+        };
+        let mut ways: Vec<Way> = (0..ascent.starts.max(1))
             .map(|j| {
                 let angle = slot * j as f64 / ascent.starts as f64;
-                (
+                turn(
                     axis,
                     if angle > slot / 2.0 {
                         angle - slot
@@ -68,17 +95,28 @@ impl Planner<'_> {
                 )
             })
             .collect();
+        let n = self.preshape_normal;
         if ascent.start_tilt > 0.0 {
             // about two axes in the preshape's grasp plane, each way
-            let n = self.preshape_normal;
             let u = Unit::new_normalize(n.cross(&[Vec3::x(), Vec3::y(), Vec3::z()][n.iamin()]));
             for a in [u, Unit::new_normalize(n.cross(&u))] {
-                turns.push((a, ascent.start_tilt));
-                turns.push((a, -ascent.start_tilt));
+                ways.push(turn(a, ascent.start_tilt));
+                ways.push(turn(a, -ascent.start_tilt));
             }
         }
-        debug_assert_eq!(turns.len(), 1 + ascent.other_starts());
-        if ascent.measure.is_none() || turns.len() == 1 {
+        let k_cm = self.params.gains.k_cm;
+        if ascent.start_shift > 0.0 && k_cm == 0.0 {
+            // along the plane's normal, each way (with k_cm > 0 off c_m: no start)
+            let shift = n * ascent.start_shift * self.center_of_mass(snap).1;
+            for shift in [shift, -shift] {
+                ways.push(Way {
+                    shift,
+                    ..turn(axis, 0.0)
+                });
+            }
+        }
+        debug_assert_eq!(ways.len(), 1 + ascent.other_starts(k_cm));
+        if ascent.measure.is_none() || ways.len() == 1 {
             // one start: the climb from the paper's grasp, here
             return self.ascend(snap).0;
         }
@@ -87,17 +125,18 @@ impl Planner<'_> {
         let origin: &Planner = self;
         let paper = &paper;
         let climbs: Vec<(f64, usize, Planner)> = std::thread::scope(|scope| {
-            let handles: Vec<_> = turns
+            let handles: Vec<_> = ways
                 .iter()
-                .map(|&(axis, angle)| {
+                .enumerate()
+                .map(|(j, &way)| {
                     scope.spawn(move || {
                         let mut planner = origin.clone();
-                        if angle != 0.0 && !planner.turn(snap, paper, &axis, angle) {
+                        if j > 0 && !planner.slide(snap, paper, way) {
                             return None;
                         }
                         let (moves, value) = planner.ascend(snap);
-                        // a turned start's climb only where the hand closes on its contacts
-                        (angle == 0.0 || planner.closes()).then_some((value, moves, planner))
+                        // another start's climb only where the hand closes on its contacts
+                        (j == 0 || planner.closes()).then_some((value, moves, planner))
                     })
                 })
                 .collect();
@@ -136,10 +175,11 @@ impl Planner<'_> {
             <= self.params.reach_tolerance
     }
 
-    /// Turns the contacts of `paper` by `angle` (rad) about `axis` through c_m, sliding on the
-    /// surface at rest, with via points every `TRAIL_SPACING` pushed on the history; whether
-    /// every one of them is a grasp the climb may start from (see the module documentation).
-    fn turn(&mut self, snap: &Snapshot, paper: &Grasp, axis: &Unit<Vec3>, angle: f64) -> bool {
+    /// Moves the contacts of `paper` the `way` to a start (turned about an axis through c_m,
+    /// then shifted), sliding on the surface at rest, with via points every `TRAIL_SPACING`
+    /// pushed on the history; whether every one of them is a grasp the climb may start from
+    /// (see the module documentation).
+    fn slide(&mut self, snap: &Snapshot, paper: &Grasp, way: Way) -> bool {
         let Some(rest) = self.rest.clone().filter(|q| q.step() == snap.step) else {
             return false;
         };
@@ -152,17 +192,20 @@ impl Planner<'_> {
         let reach_limit = paper.ik_residual.max(self.params.reach_tolerance);
         let through_center = self.params.gains.k_cm > 0.0;
         let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
+        let axis = way.axis;
         let arc = paper
             .contacts
             .iter()
             .map(|p| {
                 let v = p - c_m;
-                (v - axis.into_inner() * v.dot(axis)).norm() * angle.abs()
+                (v - axis.into_inner() * v.dot(&axis)).norm() * way.angle.abs()
             })
-            .fold(0.0, f64::max);
+            .fold(0.0, f64::max)
+            + way.shift.norm();
         // marched in steps of a quarter of the via points' spacing, a via point every fourth
         let parts = 4 * ((arc / TRAIL_SPACING).ceil() as usize).max(1);
-        let turn = UnitQuaternion::from_axis_angle(axis, angle / parts as f64);
+        let turn = UnitQuaternion::from_axis_angle(&axis, way.angle / parts as f64);
+        let step = way.shift / parts as f64;
         let mut contacts = paper.contacts.clone();
         let mut last = paper.contacts.clone();
         for s in 1..=parts {
@@ -170,7 +213,7 @@ impl Planner<'_> {
             // slides along the surface; one that would jump (across a valley) ends the start
             let mut normals = Vec::new();
             for (i, p) in contacts.iter_mut().enumerate() {
-                let on = rest.project(&(c_m + turn * (*p - c_m)));
+                let on = rest.project(&(c_m + turn * (*p - c_m) + step));
                 if (on.point - last[i]).norm() > 2.0 * TRAIL_SPACING
                     || !fingertip_clears_table(self.table, &on.point, &on.normal, radius)
                     || !rest.fits(&on.point, &on.normal, delta)

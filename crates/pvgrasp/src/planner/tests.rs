@@ -356,6 +356,11 @@ fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() 
 
 /// Q3 of grasp `g` on `snap` (ρ the surface's largest distance from c_m).
 fn q3_on(snap: &Snapshot, g: &Grasp) -> f64 {
+    quality_on(snap, g).q3
+}
+
+/// Q1, Q2 and Q3 of `g` on `snap`.
+fn quality_on(snap: &Snapshot, g: &Grasp) -> crate::quality::Quality {
     use crate::quality::{grasp_quality, QualityOptions};
     let rho = snap
         .positions
@@ -370,7 +375,6 @@ fn q3_on(snap: &Snapshot, g: &Grasp) -> f64 {
         &QualityOptions::default(),
     )
     .unwrap()
-    .q3
 }
 
 /// Three and four fingers, each with k_cm = 1 and 0.
@@ -413,20 +417,23 @@ fn largest_step(history: &[Grasp]) -> f64 {
 }
 
 /// The ascent from four starts (the paper's grasp and three turns of it) ends no lower than
-/// from the paper's grasp alone, which is one of them, and from eight (four tilts besides) no
-/// lower than from four — on the bumpy egg (one ring) higher at least once —
-/// and from the paper's grasp on, the trajectory's grasps follow the turn to the start taken
-/// and the climb from it in steps shorter than two via-point spacings.
+/// from the paper's grasp alone, which is one of them, from eight (four tilts besides) no
+/// lower than from four, and from ten (with k_cm = 0, two shifts besides) no lower than from
+/// eight — on the bumpy egg (one ring) higher at least once — and from the paper's grasp on,
+/// the trajectory's grasps follow the way to the start taken and the climb from it in steps
+/// shorter than two via-point spacings. With k_cm = 1 there are no shifted starts.
 #[test]
 fn more_starts_never_end_lower_and_the_turn_to_a_start_is_followed() {
     use crate::quality::Measure;
     let (e, snap) = bumpy_egg();
-    let from = |starts: usize, start_tilt: f64| Ascent {
+    let shifted = |starts: usize, start_tilt: f64, start_shift: f64| Ascent {
         starts,
         start_tilt,
+        start_shift,
         max_ring: 1,
         ..climbing(Some(Measure::Q3))
     };
+    let from = |starts: usize, start_tilt: f64| shifted(starts, start_tilt, 0.0);
     let tilt = 15f64.to_radians();
     let mut higher = 0;
     for (fingers, gains) in three_and_four_fingers() {
@@ -436,17 +443,27 @@ fn more_starts_never_end_lower_and_the_turn_to_a_start_is_followed() {
         let (one, _, _, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, from(1, 0.0));
         let (four, _, _, h4) =
             plan_climbing(&snap, &e, &fingers, gains.clone(), false, from(4, 0.0));
-        let (eight, _, _, h8) = plan_climbing(&snap, &e, &fingers, gains, false, from(4, tilt));
-        let [q_one, q_four, q_eight] = [one, four, eight].map(|g| q3_on(&snap, &g));
-        // from the paper's grasp on: the turn to the start and the climb
-        let step = largest_step(&h4[paper.len() - 1..]).max(largest_step(&h8[paper.len() - 1..]));
+        let (eight, _, _, h8) =
+            plan_climbing(&snap, &e, &fingers, gains.clone(), false, from(4, tilt));
+        let (ten, _, _, h10) =
+            plan_climbing(&snap, &e, &fingers, gains, false, shifted(4, tilt, 0.4));
+        let [q_one, q_four, q_eight, q_ten] = [one, four, eight, ten].map(|g| q3_on(&snap, &g));
+        // from the paper's grasp on: the way to the start and the climb
+        let step = [&h4, &h8, &h10]
+            .map(|h| largest_step(&h[paper.len() - 1..]))
+            .into_iter()
+            .fold(0.0, f64::max);
         eprintln!(
             "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} from one start, {q_four:.5} \
-             from four, {q_eight:.5} from eight (tilted too); largest step after the paper's \
-             grasp {:.1} mm",
+             from four, {q_eight:.5} from eight (tilted too), {q_ten:.5} with the shifts; \
+             largest step after the paper's grasp {:.1} mm",
             fingers.len(),
             step * 1e3
         );
+        if k_cm > 0.0 {
+            assert_eq!(q_ten, q_eight, "shifted starts with k_cm = {k_cm}");
+        }
+        assert!(q_ten >= q_eight, "Q3 {q_ten} with the shifts < {q_eight}");
         assert!(q_four >= q_one, "Q3 {q_four} from four starts < {q_one}");
         assert!(
             q_eight >= q_four,
@@ -456,7 +473,9 @@ fn more_starts_never_end_lower_and_the_turn_to_a_start_is_followed() {
             step < 2.0 * super::ascent::TRAIL_SPACING,
             "a contact jumped {step} m"
         );
-        higher += usize::from(q_four > q_one) + usize::from(q_eight > q_four);
+        higher += usize::from(q_four > q_one)
+            + usize::from(q_eight > q_four)
+            + usize::from(q_ten > q_eight);
     }
     assert!(higher > 0, "more starts never got higher");
 }
@@ -473,6 +492,7 @@ fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
         crease_penalty: 0.0,
         starts: 1,
         start_tilt: 0.0,
+        start_shift: 0.0,
         ..climbing(Some(Measure::Q3))
     };
     let mut higher = 0;
@@ -493,6 +513,69 @@ fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
         higher += usize::from(q_wide > q_one);
     }
     assert!(higher > 0, "wider rings never got higher");
+}
+
+/// Pair moves (`pair_ring` 1) start where the one-contact climb of one ring stops, so the climb
+/// with them ends no lower — on the bumpy egg higher at least once (seen: 4 of the 8 cases,
+/// Q1 with 4 fingers 0.590 → 0.642 under the c_m constraint); with k_cm = 1 the plane keeps
+/// its limit, and the trajectory follows both contacts of a pair move in short steps.
+#[test]
+fn pair_moves_never_end_lower_and_climb_past_the_plane_constraint() {
+    use crate::quality::Measure;
+    let (e, snap) = bumpy_egg();
+    let with = |measure: Measure, pair_ring: usize| Ascent {
+        max_ring: 1,
+        pair_ring,
+        starts: 1,
+        start_tilt: 0.0,
+        start_shift: 0.0,
+        crease_penalty: 0.0,
+        ..climbing(Some(measure))
+    };
+    let mut higher = 0;
+    for (fingers, gains) in three_and_four_fingers() {
+        let k_cm = gains.k_cm;
+        for measure in [Measure::Q1, Measure::Q3] {
+            let run = |pair_ring| {
+                plan_climbing(
+                    &snap,
+                    &e,
+                    &fingers,
+                    gains.clone(),
+                    false,
+                    with(measure, pair_ring),
+                )
+            };
+            let ((single, _, _, _), (paired, _, _, history)) = (run(0), run(1));
+            let (paper, _, _, before) =
+                plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
+            let of = |g: &Grasp| measure.of(&quality_on(&snap, g));
+            let (q_single, q_paired) = (of(&single), of(&paired));
+            let off = |g: &Grasp| {
+                let plane = GraspPlane::fit(&g.contacts, &Vec3::z());
+                (g.center_of_mass - plane.centroid).dot(&plane.normal).abs()
+            };
+            let off_centre = off(&paired);
+            let step = largest_step(&history[before.len() - 1..]);
+            eprintln!(
+                "bumpy egg, {} fingers, k_cm = {k_cm}, {measure:?}: {q_single:.5} one contact \
+                 at a time, {q_paired:.5} with pairs; plane {:.2} mm from c_m",
+                fingers.len(),
+                off_centre * 1e3
+            );
+            assert!(q_paired >= q_single, "{q_paired} with pairs < {q_single}");
+            if k_cm > 0.0 {
+                let limit = off(&paper).max(Ascent::default().plane_tolerance);
+                assert!(off_centre <= limit + 1e-9, "plane {off_centre} m from c_m");
+            }
+            assert!(
+                step < 2.0 * super::ascent::TRAIL_SPACING,
+                "a contact jumped {step} m"
+            );
+            higher += usize::from(q_paired > q_single * (1.0 + 1e-9));
+        }
+    }
+    assert!(higher > 0, "pair moves never got higher");
 }
 
 /// With the crease penalty the ascent leaves a contact on a crease — here the paper's contact 0
