@@ -52,7 +52,8 @@
 //! 27–53° off the object's), where a higher Q3 on the reconstruction is not a firmer grasp of
 //! the object. Tried and rejected: pair moves only where a one-contact move improving the
 //! measure was refused for the plane limits (44 / 48 at 1280x960, and Table I lower: the
-//! teddy's k_cm = 0 Q2 89% → 70%); two rings (slower, no higher); pair moves only after one
+//! teddy's k_cm = 0 Q2 89% → 70%); two rings (2–3 times the time, for 0.2% and 5% more on
+//! two of the twelve rows of the teddy and the bottle); pair moves only after one
 //! contact has tried every ring up to `max_ring` (the teddy's k_cm = 0 Q2 92% → 72%).
 //!
 //! Two departures from a plain one-ring climb, both measured over the corpus in simulation

@@ -14,12 +14,12 @@
 //! with its pair moves). The contacts slide there along the surface at rest (in steps of 0.5 mm,
 //! each turned point projected back on the surface), and a start is kept when no contact jumps
 //! (across a valley of the surface), the hand holds every via point (2 mm apart) of the way, the
-//! fingertips clear the table and fit beside the surface, and the grasp plane keeps the constraints
-//! the climb keeps (near c_m with k_cm > 0, within `max_plane_tilt` of the preshape's; or no
-//! farther than the paper's grasp). Each start is climbed on a thread of its own; the grasp of the
-//! highest climb is the plan, and its trajectory follows the way to its start and then its climb.
-//! `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one climb from the paper's
-//! grasp.
+//! fingertips clear the table, fit beside the surface and keep apart, and the grasp plane keeps the
+//! constraints the climb keeps (near c_m with k_cm > 0, within `max_plane_tilt` of the preshape's;
+//! or no farther than the paper's grasp). Each start is climbed on a thread of its own; the grasp
+//! of the highest climb is the plan, and its trajectory follows the way to its start and then its
+//! climb. `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one climb from the
+//! paper's grasp.
 //!
 //! Measured with `pvgrasp eval ../shared/objects/objects.json` (genus-0 grasps held, of 50 with
 //! 3 fingers / 50 with 4, at 1280x960 and at 640x480): one start 45 / 45 and 44 / 47; four
@@ -32,7 +32,7 @@
 
 use super::ascent::{plane_offsets, TRAIL_SPACING};
 use super::{fingertip_clears_table, Grasp, Planner};
-use crate::hand::closing_palm;
+use crate::hand::{closing_palm, fingertips_apart};
 use crate::membrane::Snapshot;
 use crate::Vec3;
 use nalgebra::{Unit, UnitQuaternion};
@@ -235,7 +235,10 @@ impl Planner<'_> {
             }
             last.clone_from(&contacts);
             let (d, t) = plane_offsets(&contacts, &c_m, &approach, &preshape_normal);
-            if (through_center && d > plane_limit) || t > tilt_limit {
+            if (through_center && d > plane_limit)
+                || t > tilt_limit
+                || !fingertips_apart(&contacts, &normals, radius)
+            {
                 return false;
             }
             let grasp = self.evaluate_at(snap, contacts.clone(), normals);
