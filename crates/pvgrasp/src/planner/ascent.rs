@@ -106,7 +106,7 @@ use crate::hand::{fingers_collide, fingertips_apart};
 use crate::membrane::{Grid, Snapshot};
 use crate::quality::hull::convex_hull;
 use crate::quality::{
-    bound_directions, cone_wrenches, epsilon_above, signed_epsilon, support_bound, Measure,
+    bound_directions, cone_wrenches, epsilon_above, signed_epsilon, ContactSupport, Measure,
     QualityOptions,
 };
 use crate::Vec3;
@@ -341,11 +341,8 @@ impl Planner<'_> {
             ascent.crease_penalty * points.iter().map(|&k| crease[k]).sum::<f64>()
         };
         let wrenches = |p: &[Vec3], n: &[Vec3]| cone_wrenches(p, n, &c_m, rho, &ascent.quality);
-        // the support function's least over `directions`: never below ε where the origin is
-        // inside the hull (`quality::support_bound`)
-        let upper_bound = |p: &[Vec3], n: &[Vec3], directions: &[[f64; 6]]| {
-            wrenches(p, n).map_or(f64::NEG_INFINITY, |w| support_bound(&w, directions))
-        };
+        // the cone wrenches of a contact at grid point k
+        let wrenches_at = |k: usize| wrenches(&snap.positions[k..=k], &snap.normals[k..=k]);
         let approach = self.approach;
         let preshape_normal = self.preshape_normal;
         let plane_of = |p: &[Vec3]| plane_offsets(p, &c_m, &approach, &preshape_normal);
@@ -380,13 +377,32 @@ impl Planner<'_> {
             let bounded = measure == Measure::Q3 && value > ON_BOUNDARY;
             // the facets' normals of the hull at the current grasp: a move of one contact
             // leaves the others' wrenches, so its least support over them is a close bound
-            let directions: Vec<[f64; 6]> = if bounded {
-                wrenches(&current.contacts, &current.normals)
-                    .ok()
-                    .and_then(|w| convex_hull(&w).ok())
-                    .map_or_else(bound_directions, |f| f.iter().map(|f| f.normal).collect())
+            // (the support function's least over them, never below ε where the origin is inside
+            // the hull, `quality::support_bound`; kept contact by contact, so that a trial's
+            // bound costs only its moved contacts' wrenches)
+            let support: Option<ContactSupport> = if bounded {
+                wrenches(&current.contacts, &current.normals).ok().map(|w| {
+                    let directions = convex_hull(&w)
+                        .ok()
+                        .map_or_else(bound_directions, |f| f.iter().map(|f| f.normal).collect());
+                    ContactSupport::new(&w, ascent.quality.cone_edges, directions)
+                })
             } else {
-                Vec::new()
+                None
+            };
+            let upper_bound = |m: &[(usize, usize)]| {
+                let Some(support) = &support else {
+                    return f64::NEG_INFINITY;
+                };
+                let moved: Option<Vec<(usize, Vec<[f64; 6]>)>> = m
+                    .iter()
+                    .map(|&(i, k)| wrenches_at(k).ok().map(|w| (i, w)))
+                    .collect();
+                moved.map_or(f64::NEG_INFINITY, |moved| {
+                    let views: Vec<(usize, &[[f64; 6]])> =
+                        moved.iter().map(|(i, w)| (*i, w.as_slice())).collect();
+                    support.bound_with(&views)
+                })
             };
             // the current grasp with contact i moved to grid point k, for each (i, k) of `m`
             let moved_to = |m: &[(usize, usize)]| {
@@ -440,7 +456,7 @@ impl Planner<'_> {
                         return None;
                     }
                     let value = if bounded {
-                        upper_bound(&contacts, &normals, &directions)
+                        upper_bound(&m)
                     } else {
                         value_of(&contacts, &normals)
                     } - penalty_moved(&m);

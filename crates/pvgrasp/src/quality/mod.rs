@@ -21,6 +21,9 @@
 //! unchanged by every rigid motion.
 
 pub mod hull;
+mod support;
+use support::dot6;
+pub use support::ContactSupport;
 
 use crate::rng::SplitMix64;
 use crate::Vec3;
@@ -346,7 +349,7 @@ pub fn support_bound(wrenches: &[[f64; 6]], directions: &[[f64; 6]]) -> f64 {
         .map(|u| {
             wrenches
                 .iter()
-                .map(|x| (0..6).map(|k| u[k] * x[k]).sum::<f64>())
+                .map(|x| dot6(u, x))
                 .fold(f64::NEG_INFINITY, f64::max)
         })
         .fold(f64::INFINITY, f64::min)
