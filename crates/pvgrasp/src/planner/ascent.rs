@@ -354,6 +354,17 @@ impl Planner<'_> {
         let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
         let rest = self.rest.clone().filter(|q| q.step() == snap.step);
         let table = self.table;
+        // whether a fingertip touching grid point k clears the table and has room to hover δ_f
+        // off the surface at rest: each point asked once (a distance query to the surface)
+        let fits: Vec<std::cell::OnceCell<bool>> =
+            vec![std::cell::OnceCell::new(); snap.positions.len()];
+        let fits_at = |k: usize| {
+            *fits[k].get_or_init(|| {
+                let (p, v) = (snap.positions[k], snap.normals[k]);
+                fingertip_clears_table(table, &p, &v, radius)
+                    && rest.as_ref().is_none_or(|q| q.fits(&p, &v, delta))
+            })
+        };
         // each contact's grid point: where it is, or the one nearest it
         let mut at: Vec<usize> = start
             .contacts
@@ -438,12 +449,7 @@ impl Planner<'_> {
             let mut pending: Vec<Candidate> = tried
                 .into_iter()
                 .filter_map(|m| {
-                    let misfit = |&(_, k): &(usize, usize)| {
-                        let (p, v) = (snap.positions[k], snap.normals[k]);
-                        !fingertip_clears_table(table, &p, &v, radius)
-                            || rest.as_ref().is_some_and(|q| !q.fits(&p, &v, delta))
-                    };
-                    if m.iter().any(misfit) {
+                    if !m.iter().all(|&(_, k)| fits_at(k)) {
                         return None;
                     }
                     let (contacts, normals) = moved_to(&m);
