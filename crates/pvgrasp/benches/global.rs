@@ -3,20 +3,16 @@
 //! measure with the paper's k_cm = 1 constraint and without it, on every core (rayon): the
 //! serial side of Table I, beside the reconstruction's time.
 
+mod common;
+
 use criterion::{criterion_group, criterion_main, Criterion};
-use pvgrasp::capture::{capture, CaptureOptions};
 use pvgrasp::global::{global_search, GlobalOptions, Measure, SearchInput};
-use pvgrasp::hand::{preshape_hand, Hand, PreshapeOptions};
-use pvgrasp::reconstruction::{reconstruct, ReconstructionOptions};
+use pvgrasp::hand::{preshape_hand, PreshapeOptions};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
-    let mesh = pvgrasp::mesh::builtin::teddy();
-    let cap = capture(&mesh, &CaptureOptions::default()).unwrap();
-    let views = cap.silhouettes().unwrap();
-    let table = Some([0.0, 0.0, 1.0, 0.0]);
-    let rec = reconstruct(&views, table, &ReconstructionOptions::default(), |_| {}).unwrap();
-    let hand = Hand::builtin();
+    let (rec, hand) = common::teddy_at_rest();
+    let table = common::TABLE;
     let pre = preshape_hand(
         &hand,
         &rec.preshape.ellipsoid,

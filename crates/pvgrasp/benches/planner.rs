@@ -4,20 +4,16 @@
 //! with the paper's planner alone, with the quality ascent that follows it by default, and with
 //! that ascent's pair moves (as `compare` climbs).
 
+mod common;
+
 use criterion::{criterion_group, criterion_main, Criterion};
-use pvgrasp::capture::{capture, CaptureOptions};
-use pvgrasp::hand::{preshape_hand, Hand, PreshapeOptions};
+use pvgrasp::hand::{preshape_hand, PreshapeOptions};
 use pvgrasp::planner::{Ascent, Planner, PlannerParams};
-use pvgrasp::reconstruction::{reconstruct, ReconstructionOptions};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
-    let mesh = pvgrasp::mesh::builtin::teddy();
-    let cap = capture(&mesh, &CaptureOptions::default()).unwrap();
-    let views = cap.silhouettes().unwrap();
-    let table = Some([0.0, 0.0, 1.0, 0.0]);
-    let rec = reconstruct(&views, table, &ReconstructionOptions::default(), |_| {}).unwrap();
-    let hand = Hand::builtin();
+    let (rec, hand) = common::teddy_at_rest();
+    let table = common::TABLE;
     let fingers = [0, 1, 2];
     let pre = preshape_hand(
         &hand,

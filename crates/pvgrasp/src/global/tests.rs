@@ -27,21 +27,26 @@ fn setup(n: usize) -> (Snapshot, Vec3, f64, Hand, HandPreshape) {
     (snap, c, rho, hand, pre)
 }
 
+/// A search of `measure` over a coarse candidate set (`candidates` points, `random_grasps`
+/// random grasps, no refinement) with a looser c_m tolerance (5 mm), so that some subsets of so
+/// few points meet it.
+fn coarse(measure: Measure, candidates: usize, random_grasps: usize) -> GlobalOptions {
+    GlobalOptions {
+        measure,
+        candidates,
+        random_grasps,
+        refine: false,
+        plane_tolerance: 5e-3,
+        ..GlobalOptions::default()
+    }
+}
+
 #[test]
 fn branch_and_bound_finds_the_best_subset_and_beats_random_grasps() {
     let (snap, c, rho, hand, pre) = setup(3);
     let input = SearchInput::new(&snap, c, rho, &hand, &pre, TABLE);
     for measure in Measure::ALL {
-        // a coarse candidate set: looser plane constraints, so that some subsets meet them
-        let opts = GlobalOptions {
-            measure,
-            candidates: 18,
-            random_grasps: 0,
-            refine: false,
-            plane_tolerance: 5e-3,
-            max_plane_tilt: 30f64.to_radians(),
-            ..GlobalOptions::default()
-        };
+        let opts = coarse(measure, 18, 0);
         let found = global_search(&input, &opts).unwrap();
         // every subset of the same candidates, measured: none better than the walk's result
         let candidates = farthest_points(&snap.positions, &input.eligible(), 18);
@@ -103,14 +108,7 @@ fn refinement_takes_the_best_fitting_move_and_pairs_never_end_lower() {
     let input = SearchInput::new(&snap, c, rho, &hand, &pre, TABLE);
     let mut higher = 0;
     for measure in Measure::ALL {
-        let opts = GlobalOptions {
-            measure,
-            candidates: 12,
-            random_grasps: 100,
-            refine: false,
-            plane_tolerance: 5e-3,
-            ..GlobalOptions::default()
-        };
+        let opts = coarse(measure, 12, 100);
         let found = global_search(&input, &opts).unwrap();
         let start = input.score(&found.points, &opts).unwrap();
         for pairs in [false, true] {
