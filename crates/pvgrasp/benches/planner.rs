@@ -48,6 +48,7 @@ fn benches(c: &mut Criterion) {
         ascent: Ascent {
             starts: 1,
             start_tilt: 0.0,
+            start_shift: 0.0,
             ..Ascent::default()
         },
         ..PlannerParams::default()

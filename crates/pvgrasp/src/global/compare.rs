@@ -78,7 +78,8 @@ pub fn largest_nearest_distance(local: &[Vec3], global: &[Vec3]) -> f64 {
 /// Table I for the object seen in `views`: for each of `k_cms`, the local plan in parallel mode
 /// with `opts` (its k_cm set), and for each measure the global search on the same final surface
 /// with the same hand preshape (the c_m constraint when k_cm > 0, with the plane limits of the
-/// local ascent, `opts.planner.ascent`; `global`'s other settings).
+/// local ascent, `opts.planner.ascent`, and pair moves in its refinement no fewer than the
+/// ascent's; `global`'s other settings).
 /// With the planner's ascent on (`PlannerParams::ascent`), each measure's local plan climbs that
 /// measure (§V-B: "any quality index for the grasp can be used"), so a row compares the local
 /// and the global optimum of one measure; with it off (the paper), one local plan serves all
