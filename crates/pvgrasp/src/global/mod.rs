@@ -259,16 +259,21 @@ impl SearchInput<'_> {
             .evaluate(&p, &n, &self.center_of_mass, self.max_radius, &opts.quality)
     }
 
-    /// The searched measure at `points` when it is above `floor` (≥ 0), else `None`: for Q3
-    /// most hulls of grasps below it are given up before they are complete
-    /// (`quality::epsilon_above`).
+    /// The searched measure at `points` (as [`Self::value`]) when it is above `floor` (≥ 0),
+    /// else `None`: for Q3 most hulls of grasps below it are given up before they are complete
+    /// (`quality::epsilon_above`; ε within 1e-12 of 0 is Q3 = 0, as `quality::epsilon`).
     fn value_above(&self, points: &[usize], opts: &GlobalOptions, floor: f64) -> Option<f64> {
         let v = match opts.measure {
             Measure::Q3 => {
                 let (p, n) = self.contacts(points);
                 let w = cone_wrenches(&p, &n, &self.center_of_mass, self.max_radius, &opts.quality)
                     .ok()?;
-                epsilon_above(&w, floor.max(0.0))?
+                let d = epsilon_above(&w, floor.max(0.0))?;
+                if d > 1e-12 {
+                    d
+                } else {
+                    0.0
+                }
             }
             _ => self.value(points, opts)?,
         };
@@ -293,23 +298,29 @@ impl SearchInput<'_> {
 
     /// The grasp at `points` (fingers' order) if the hand fits it: measured.
     fn score(&self, points: &[usize], opts: &GlobalOptions) -> Option<Scored> {
+        let hand = self.hand_at(points, opts)?;
+        Some(Scored {
+            points: points.to_vec(),
+            value: self.value(points, opts)?,
+            hand,
+        })
+    }
+
+    /// The hand at the grasp at `points` (fingers' order), if it fits: the fingertip spheres
+    /// apart at the contacts, then [`hand_fits`].
+    fn hand_at(&self, points: &[usize], opts: &GlobalOptions) -> Option<HandFit> {
         let (p, n) = self.contacts(points);
         if !fingertips_apart(&p, &n, self.hand.fingertip_radius) {
             return None;
         }
-        let hand = hand_fits(
+        hand_fits(
             self.hand,
             self.preshape,
             &p,
             &n,
             opts.safety_distance,
             opts.reach_tolerance,
-        )?;
-        Some(Scored {
-            points: points.to_vec(),
-            value: self.value(points, opts)?,
-            hand,
-        })
+        )
     }
 }
 
@@ -595,9 +606,15 @@ fn best_fitting(
         let scored: Vec<Scored> = chunk
             .par_iter()
             .filter_map(|(_, p)| {
-                // (of equal values the lowest points are kept)
-                let v = input.value_above(p, opts, best.value)?;
-                (v >= floor).then(|| input.score(p, opts)).flatten()
+                // (of equal values the lowest points are kept); measured once, then the hand
+                let value = input.value_above(p, opts, best.value)?;
+                (value >= floor).then_some(())?;
+                let hand = input.hand_at(p, opts)?;
+                Some(Scored {
+                    points: p.clone(),
+                    value,
+                    hand,
+                })
             })
             .collect();
         for s in scored {
