@@ -226,6 +226,25 @@ fn on_boundary(wide: f64) -> f64 {
 /// The spacing of the via points along a move (m).
 pub(super) const TRAIL_SPACING: f64 = 2e-3;
 
+/// A climb: the moves made, the value climbed to (the measure less the crease penalty; −∞
+/// without a measure), and for each move the history index of its grasp and the contacts
+/// it moved (for `Planner::lay_trail`).
+pub(super) struct Climb {
+    pub moves: usize,
+    pub value: f64,
+    pub trail: Vec<(usize, Vec<usize>)>,
+}
+
+impl Climb {
+    fn none() -> Self {
+        Self {
+            moves: 0,
+            value: f64::NEG_INFINITY,
+            trail: Vec::new(),
+        }
+    }
+}
+
 /// A candidate grasp of the ascent: which contacts move to which grid points (one contact, or
 /// two in a pair move), and its value (`exact`) or an upper bound of it.
 struct Candidate {
@@ -297,15 +316,15 @@ pub(crate) fn stage_moves(
 
 impl Planner<'_> {
     /// The ascent (see the module documentation) from the last grasp of the history, on
-    /// `snap`, the surface at rest. Returns the moves made and the value climbed to (the
-    /// measure less the crease penalty; −∞ without a measure).
-    pub(super) fn ascend(&mut self, snap: &Snapshot) -> (usize, f64) {
+    /// `snap`, the surface at rest, each move's grasp pushed on the history; its via points
+    /// are left to `lay_trail`, for the climb chosen.
+    pub(super) fn ascend(&mut self, snap: &Snapshot) -> Climb {
         let ascent = self.params.ascent;
         let Some(measure) = ascent.measure else {
-            return (0, f64::NEG_INFINITY);
+            return Climb::none();
         };
         let Some(start) = self.history.last().cloned() else {
-            return (0, f64::NEG_INFINITY);
+            return Climb::none();
         };
         let (c_m, rho) = self.center_of_mass(snap);
         let wide = QualityOptions {
@@ -374,6 +393,7 @@ impl Planner<'_> {
         let mut current = start;
         let mut value = value_of(&current.contacts, &current.normals) - penalty(&at);
         let mut moves = 0;
+        let mut trail = Vec::new();
         // how many rings out the candidates lie: 1, then (no move there improving) farther;
         // and whether two contacts move at once (after one alone, up to `pair_ring`)
         let (mut ring_out, mut pairs) = (1, false);
@@ -517,34 +537,14 @@ impl Planner<'_> {
                 break;
             };
             (ring_out, pairs) = (1, false);
-            // via points every TRAIL_SPACING along the move (of the contact that moves
-            // farther), on the surface at rest, so that the trajectories follow the surface
-            // between grid points
-            if let Some(q) = &rest {
-                let way = |i: usize| (current.contacts[i], grasp.contacts[i]);
-                let longest = c
-                    .moves
-                    .iter()
-                    .map(|&(i, _)| (way(i).1 - way(i).0).norm())
-                    .fold(0.0, f64::max);
-                let parts = (longest / TRAIL_SPACING).floor() as usize;
-                self.restore(&current);
-                for s in 1..parts {
-                    let t = s as f64 / parts as f64;
-                    let (mut contacts, mut normals) =
-                        (current.contacts.clone(), current.normals.clone());
-                    for &(i, _) in &c.moves {
-                        let (from, to) = way(i);
-                        let on = q.project(&(from + (to - from) * t));
-                        (contacts[i], normals[i]) = (on.point, on.normal);
-                    }
-                    let via = self.evaluate_at(snap, contacts, normals);
-                    self.history.push(Grasp {
-                        iteration: self.iterations,
-                        ..via
-                    });
-                }
+            // its via points once the climb is chosen (`lay_trail`): here the hand as it
+            // would be after them
+            if rest.is_some() {
                 self.restore(&grasp);
+                trail.push((
+                    self.history.len(),
+                    c.moves.iter().map(|&(i, _)| i).collect(),
+                ));
             }
             for &(i, k) in &c.moves {
                 at[i] = k;
@@ -557,7 +557,61 @@ impl Planner<'_> {
                 ..current.clone()
             });
         }
-        (moves, value)
+        Climb {
+            moves,
+            value,
+            trail,
+        }
+    }
+
+    /// Lays the via points of `trail`'s moves (of a climb from the history's grasps) into the
+    /// history: every `TRAIL_SPACING` along each move (of the contact that moves farther), on
+    /// the surface at rest, so that the trajectories follow the surface between grid points.
+    /// The planner's hand is left as it was. (Laid for the chosen climb only: the hand at a
+    /// via point is the IK from the grasp before it, so the climbs are the same without them.)
+    pub(super) fn lay_trail(&mut self, snap: &Snapshot, trail: &[(usize, Vec<usize>)]) {
+        let Some(q) = self.rest.clone().filter(|q| q.step() == snap.step) else {
+            return;
+        };
+        if trail.is_empty() {
+            return;
+        }
+        let kept = (
+            self.points.clone(),
+            self.palm_offset,
+            self.rotation,
+            self.joints.clone(),
+        );
+        let old = std::mem::take(&mut self.history);
+        let mut next = 0;
+        for (at, moved) in trail {
+            self.history.extend_from_slice(&old[next..*at]);
+            next = *at;
+            let (from, to) = (&old[at - 1], &old[*at]);
+            let longest = moved
+                .iter()
+                .map(|&i| (to.contacts[i] - from.contacts[i]).norm())
+                .fold(0.0, f64::max);
+            let parts = (longest / TRAIL_SPACING).floor() as usize;
+            self.points.clone_from(&to.points);
+            self.restore(from);
+            for s in 1..parts {
+                let t = s as f64 / parts as f64;
+                let (mut contacts, mut normals) = (from.contacts.clone(), from.normals.clone());
+                for &i in moved {
+                    let on =
+                        q.project(&(from.contacts[i] + (to.contacts[i] - from.contacts[i]) * t));
+                    (contacts[i], normals[i]) = (on.point, on.normal);
+                }
+                let via = self.evaluate_at(snap, contacts, normals);
+                self.history.push(Grasp {
+                    iteration: to.iteration,
+                    ..via
+                });
+            }
+        }
+        self.history.extend_from_slice(&old[next..]);
+        (self.points, self.palm_offset, self.rotation, self.joints) = kept;
     }
 
     /// Whether the hand holds `grasp`: every grasping finger within `reach_limit` (m) of its

@@ -30,7 +30,7 @@
 //! 84% → 100%; the bottle's k_cm = 1 Q1 40% → 96%, k_cm = 0 Q2 16% → 91%. The local plan takes
 //! about twice as long (the teddy 35–63 → 60–142 ms on 2 cores).
 
-use super::ascent::{plane_offsets, TRAIL_SPACING};
+use super::ascent::{plane_offsets, Climb, TRAIL_SPACING};
 use super::{fingertip_clears_table, Grasp, Planner};
 use crate::hand::{closing_palm, fingertips_apart};
 use crate::membrane::Snapshot;
@@ -118,13 +118,15 @@ impl Planner<'_> {
         debug_assert_eq!(ways.len(), 1 + ascent.other_starts(k_cm));
         if ascent.measure.is_none() || ways.len() == 1 {
             // one start: the climb from the paper's grasp, here
-            return self.ascend(snap).0;
+            let climb = self.ascend(snap);
+            self.lay_trail(snap, &climb.trail);
+            return climb.moves;
         }
         // each start on a thread of its own, not on rayon's pool: the parallel pipeline (and
         // `eval`'s objects) may hold every worker of the pool blocked on a planner's thread
         let origin: &Planner = self;
         let paper = &paper;
-        let climbs: Vec<(f64, usize, Planner)> = std::thread::scope(|scope| {
+        let climbs: Vec<(Climb, Planner)> = std::thread::scope(|scope| {
             let handles: Vec<_> = ways
                 .iter()
                 .enumerate()
@@ -134,9 +136,9 @@ impl Planner<'_> {
                         if j > 0 && !planner.slide(snap, paper, way) {
                             return None;
                         }
-                        let (moves, value) = planner.ascend(snap);
+                        let climb = planner.ascend(snap);
                         // another start's climb only where the hand closes on its contacts
-                        (j == 0 || planner.closes()).then_some((value, moves, planner))
+                        (j == 0 || planner.closes()).then_some((climb, planner))
                     })
                 })
                 .collect();
@@ -147,14 +149,16 @@ impl Planner<'_> {
         });
         // the highest climb (the paper's grasp's, the first, kept whatever); of equal ones the
         // first
-        let Some((_, moves, best)) = climbs
-            .into_iter()
-            .reduce(|a, b| if b.0 > a.0 { b } else { a })
+        let Some((climb, best)) =
+            climbs
+                .into_iter()
+                .reduce(|a, b| if b.0.value > a.0.value { b } else { a })
         else {
             return 0;
         };
         *self = best;
-        moves
+        self.lay_trail(snap, &climb.trail);
+        climb.moves
     }
 
     /// Whether the hand closes on the last grasp's contacts as the trajectory will close it
