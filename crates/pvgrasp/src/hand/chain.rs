@@ -106,6 +106,12 @@ pub struct IkOptions {
     pub max_step: f64,
     /// Starts besides the given one (mid-range, then seeded random configurations).
     pub restarts: usize,
+    /// A start ends when this many iterations in a row each brought the fingertip less than
+    /// a hundredth of `tolerance` nearer (0: only at `max_iterations` or when the damping has
+    /// grown a millionfold). At that pace the iterations left could not gain `tolerance`: the
+    /// fingertip is at the edge of its reach, where the planner's trials of an unreachable
+    /// target spent 100 iterations a start (the teddy's Q1 climbs: 94% of their IK iterations).
+    pub stall: usize,
 }
 
 impl Default for IkOptions {
@@ -116,6 +122,7 @@ impl Default for IkOptions {
             damping: 5e-3,
             max_step: 0.3,
             restarts: 8,
+            stall: 3,
         }
     }
 }
@@ -259,14 +266,16 @@ impl Chain {
         let mut boost = 1.0;
         // the fingertip and Jacobian at q, kept from the step that reached q
         let (mut p, mut jac) = self.jacobian(&q);
+        // iterations in a row that gained less than a hundredth of the tolerance
+        let mut stalled = 0;
         for it in 0..opts.max_iterations {
             let e = target - p;
             let residual = e.norm();
-            if residual <= opts.tolerance {
+            if residual <= opts.tolerance || (opts.stall > 0 && stalled >= opts.stall) {
                 return IkSolution {
                     q,
                     residual,
-                    reached: true,
+                    reached: residual <= opts.tolerance,
                     iterations: it,
                 };
             }
@@ -283,7 +292,13 @@ impl Chain {
             let dq = box_qp(&h, &g, &lo, &hi);
             let next = self.clamp(&(&q + dq));
             let (p_next, jac_next) = self.jacobian(&next);
-            if (target - p_next).norm() < residual {
+            let gain = residual - (target - p_next).norm();
+            stalled = if gain < 0.01 * opts.tolerance {
+                stalled + 1
+            } else {
+                0
+            };
+            if gain > 0.0 {
                 (q, p, jac) = (next, p_next, jac_next);
                 boost = 1.0;
             } else if boost < 1e6 {

@@ -66,6 +66,41 @@ fn an_unreachable_target_is_reported_with_its_residual() {
 }
 
 #[test]
+fn a_descent_at_the_edge_of_reach_stops_when_it_stalls_no_farther_off() {
+    // targets a little beyond the finger's reach (the planner's trials of a contact just out
+    // of reach): the stall stop ends the descent early, no farther from the target
+    let h = Hand::builtin();
+    let c = &h.fingers[0].chain;
+    let once = |stall| IkOptions {
+        restarts: 0,
+        stall,
+        ..IkOptions::default()
+    };
+    let mut rng = crate::rng::SplitMix64::new(7);
+    let (mut stopped, mut full) = (0, 0);
+    // the finger's length: from its base to the tip of the straight finger
+    let base = c.joints[0].origin.translation.vector;
+    let length = (c.fingertip(&DVector::zeros(4)) - base).norm();
+    for _ in 0..20 {
+        let tip = c.fingertip(&c.random_configuration(&mut rng));
+        let out = (tip - base).normalize() * (length + 0.002 + 0.01 * rng.next_f64());
+        let target = base + out;
+        let a = c.inverse(&target, &mid(&h, 0), &once(3));
+        let b = c.inverse(&target, &mid(&h, 0), &once(0));
+        assert!(
+            a.residual <= b.residual + 1e-5,
+            "{} against {}",
+            a.residual,
+            b.residual
+        );
+        assert!(!a.reached && !b.reached);
+        stopped += a.iterations;
+        full += b.iterations;
+    }
+    assert!(5 * stopped < full, "{stopped} iterations against {full}");
+}
+
+#[test]
 fn the_builtin_hand_passes_the_kinematics_checks() {
     check_kinematics(&Hand::builtin(), 1000);
 }
