@@ -374,15 +374,10 @@ impl Planner<'_> {
         let rest = self.rest.clone().filter(|q| q.step() == snap.step);
         let table = self.table;
         // whether a fingertip touching grid point k clears the table and has room to hover δ_f
-        // off the surface at rest: each point asked once (a distance query to the surface)
-        let fits: Vec<std::cell::OnceCell<bool>> =
-            vec![std::cell::OnceCell::new(); snap.positions.len()];
+        // off the surface at rest (each point's room found once, `SurfaceQuery::fits_at`)
         let fits_at = |k: usize| {
-            *fits[k].get_or_init(|| {
-                let (p, v) = (snap.positions[k], snap.normals[k]);
-                fingertip_clears_table(table, &p, &v, radius)
-                    && rest.as_ref().is_none_or(|q| q.fits(&p, &v, delta))
-            })
+            fingertip_clears_table(table, &snap.positions[k], &snap.normals[k], radius)
+                && rest.as_ref().is_none_or(|q| q.fits_at(k, delta))
         };
         // each contact's grid point: where it is, or the one nearest it
         let mut at: Vec<usize> = start

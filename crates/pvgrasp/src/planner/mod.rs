@@ -314,7 +314,15 @@ impl<'h> Planner<'h> {
             Some(q) if q.step() == snap.step => contacts
                 .iter()
                 .zip(&normals)
-                .map(|(p, v)| q.standoff(p, v, delta))
+                .zip(&self.points)
+                .map(|((p, v), &k)| {
+                    // at a grid point (not a refined or via point), the point's own
+                    if snap.positions[k] == *p && snap.normals[k] == *v {
+                        q.standoff_at(k, delta)
+                    } else {
+                        q.standoff(p, v, delta)
+                    }
+                })
                 .collect(),
             _ => vec![delta; contacts.len()],
         };
@@ -445,8 +453,7 @@ impl<'h> Planner<'h> {
         // on the surface at rest, a contact does not enter a pocket too narrow for the
         // fingertip to hover δ_f off both its walls (it may leave one it is in)
         let rest = self.rest.as_ref().filter(|q| q.step() == snap.step);
-        let fits =
-            |k: usize| rest.is_none_or(|q| q.fits(&snap.positions[k], &snap.normals[k], delta));
+        let fits = |k: usize| rest.is_none_or(|q| q.fits_at(k, delta));
         let mut points = self.points.clone();
         for i in 0..points.len() {
             let f = grasp.forces[i].free;

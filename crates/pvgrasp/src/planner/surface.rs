@@ -25,6 +25,10 @@ pub struct Closest {
 pub struct SurfaceQuery {
     mesh: TriMesh,
     snap: Snapshot,
+    /// `clear_standoff` at each grid point along its normal, for the δ_f it was asked with,
+    /// once asked (the climbs from every start ask the same points, each a few distance
+    /// queries).
+    at_points: Vec<std::sync::OnceLock<(f64, Option<f64>)>>,
 }
 
 impl SurfaceQuery {
@@ -44,6 +48,9 @@ impl SurfaceQuery {
         Some(Self {
             mesh,
             snap: snap.clone(),
+            at_points: (0..snap.positions.len())
+                .map(|_| std::sync::OnceLock::new())
+                .collect(),
         })
     }
 
@@ -97,6 +104,28 @@ impl SurfaceQuery {
     /// where the far wall is nearer.
     pub fn fits(&self, p: &Vec3, v: &Vec3, delta: f64) -> bool {
         self.clear_standoff(p, v, delta).is_some()
+    }
+
+    /// `standoff` at grid point `k` of the snapshot, along its normal (each point's computed
+    /// once for one `delta`).
+    pub fn standoff_at(&self, k: usize, delta: f64) -> f64 {
+        self.clear_standoff_at(k, delta).unwrap_or(2.0 * delta)
+    }
+
+    /// `fits` at grid point `k` of the snapshot, along its normal.
+    pub fn fits_at(&self, k: usize, delta: f64) -> bool {
+        self.clear_standoff_at(k, delta).is_some()
+    }
+
+    fn clear_standoff_at(&self, k: usize, delta: f64) -> Option<f64> {
+        let (p, v) = (&self.snap.positions[k], &self.snap.normals[k]);
+        let &(asked, standoff) =
+            self.at_points[k].get_or_init(|| (delta, self.clear_standoff(p, v, delta)));
+        if asked == delta {
+            standoff
+        } else {
+            self.clear_standoff(p, v, delta)
+        }
     }
 
     /// `standoff`, or `None` when no offset up to 2 `delta` clears the surface.
