@@ -106,8 +106,7 @@ use crate::hand::{fingers_collide, fingertips_apart};
 use crate::membrane::{Grid, Snapshot};
 use crate::quality::hull::convex_hull;
 use crate::quality::{
-    bound_directions, cone_wrenches, epsilon_above, signed_epsilon, ContactSupport, Measure,
-    QualityOptions,
+    bound_directions, cone_wrenches, signed_epsilon, ContactSupport, Cuts, Measure, QualityOptions,
 };
 use crate::Vec3;
 
@@ -389,6 +388,8 @@ impl Planner<'_> {
         let mut value = value_of(&current.contacts, &current.normals) - penalty(&at);
         let mut moves = 0;
         let mut trail = Vec::new();
+        // the facets that showed earlier trials no better, to refuse later ones without a hull
+        let cuts = std::cell::RefCell::new(Cuts::default());
         // how many rings out the candidates lie: 1, then (no move there improving) farther;
         // and whether two contacts move at once (after one alone, up to `pair_ring`)
         let (mut ring_out, mut pairs) = (1, false);
@@ -454,7 +455,7 @@ impl Planner<'_> {
                 if bounded {
                     wrenches(&contacts, &normals)
                         .ok()
-                        .and_then(|w| epsilon_above(&w, floor + penalty))
+                        .and_then(|w| cuts.borrow_mut().epsilon_above(&w, floor + penalty))
                         .unwrap_or(f64::NEG_INFINITY)
                         - penalty
                 } else {

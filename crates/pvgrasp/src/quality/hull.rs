@@ -45,17 +45,37 @@ struct Working<const D: usize> {
 
 /// The facets of the convex hull of `points` (see the module docs).
 pub fn convex_hull<const D: usize>(points: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
-    convex_hull_above(points, f64::NEG_INFINITY).map(Option::unwrap_or_default)
+    convex_hull_above(points, f64::NEG_INFINITY).map(Above::into_hull)
 }
 
-/// The facets of the convex hull of `points` when every offset is above `floor`; `None` as soon
-/// as a facet at or below it is known to be one of the hull's (no point lies above it), without
-/// building the rest: where only a hull whose least offset beats `floor` is of use (ε is the
-/// least offset, `quality::epsilon_above`), most hulls that do not are given up half built.
+/// What [`convex_hull_above`] found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Above<const D: usize> {
+    /// The whole hull: every facet's offset is above the floor.
+    Hull(Vec<Facet<D>>),
+    /// A facet of the hull at or below the floor, where the hull was given up.
+    Below(Facet<D>),
+}
+
+impl<const D: usize> Above<D> {
+    /// The hull's facets, none when it was given up.
+    pub fn into_hull(self) -> Vec<Facet<D>> {
+        match self {
+            Above::Hull(facets) => facets,
+            Above::Below(_) => Vec::new(),
+        }
+    }
+}
+
+/// The facets of the convex hull of `points` when every offset is above `floor`; else, as soon
+/// as a facet at or below it is known to be one of the hull's (no point lies above it), that
+/// facet, without building the rest: where only a hull whose least offset beats `floor` is of
+/// use (ε is the least offset, `quality::epsilon_above`), most hulls that do not are given up
+/// half built.
 pub fn convex_hull_above<const D: usize>(
     points: &[[f64; D]],
     floor: f64,
-) -> Result<Option<Vec<Facet<D>>>, HullError> {
+) -> Result<Above<D>, HullError> {
     if let Some(i) = points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
         return Err(HullError::NotFinite(i));
     }
@@ -89,8 +109,8 @@ pub fn convex_hull_above<const D: usize>(
             && w.outside.is_empty()
             && points.iter().all(|p| height(&w.facet, p) <= eps)
     };
-    if facets.iter().any(final_low) {
-        return Ok(None);
+    if let Some(low) = facets.iter().find(|w| final_low(w)) {
+        return Ok(Above::Below(low.facet.clone()));
     }
     // facets to look at for outside points: the simplex's, then each step's new ones
     let mut pending: Vec<usize> = (0..facets.len()).collect();
@@ -102,12 +122,12 @@ pub fn convex_hull_above<const D: usize>(
         let apex = farthest(points, &facets[f]);
         let first_new = facets.len();
         add_point(points, &mut facets, f, apex, &interior, eps, &mut stamps);
-        if facets[first_new..].iter().any(final_low) {
-            return Ok(None);
+        if let Some(low) = facets[first_new..].iter().find(|w| final_low(w)) {
+            return Ok(Above::Below(low.facet.clone()));
         }
         pending.extend(first_new..facets.len());
     }
-    Ok(Some(
+    Ok(Above::Hull(
         facets
             .into_iter()
             .filter(|w| w.alive)
@@ -480,12 +500,18 @@ mod tests {
             let whole = convex_hull(&points).unwrap();
             let least = whole.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
             for floor in [least - 1e-3, least + 1e-9, least + 0.1, f64::NEG_INFINITY] {
-                let above = convex_hull_above(&points, floor).unwrap();
-                if least > floor {
-                    assert_eq!(above.as_ref(), Some(&whole));
-                } else {
-                    assert_eq!(above, None, "least offset {least}, floor {floor}");
-                    given_up += 1;
+                match convex_hull_above(&points, floor).unwrap() {
+                    Above::Hull(facets) => {
+                        assert!(least > floor, "least offset {least}, floor {floor}");
+                        assert_eq!(facets, whole);
+                    }
+                    Above::Below(facet) => {
+                        assert!(least <= floor, "least offset {least}, floor {floor}");
+                        // a facet of the whole hull, at or below the floor
+                        assert!(facet.offset <= floor);
+                        assert!(whole.iter().any(|f| f.normal == facet.normal));
+                        given_up += 1;
+                    }
                 }
             }
         }

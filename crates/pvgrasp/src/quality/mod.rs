@@ -23,7 +23,7 @@
 pub mod hull;
 mod support;
 use support::dot6;
-pub use support::ContactSupport;
+pub use support::{ContactSupport, Cuts};
 
 use crate::rng::SplitMix64;
 use crate::Vec3;
@@ -273,13 +273,18 @@ pub fn signed_epsilon(wrenches: &[[f64; 6]]) -> Option<f64> {
 /// than 6 dimensions), found for most such grasps before their hull is complete
 /// (`hull::convex_hull_above`): for a search that only wants grasps better than one it has.
 pub fn epsilon_above(wrenches: &[[f64; 6]], floor: f64) -> Option<f64> {
-    let facets = hull::convex_hull_above(wrenches, floor).ok()??;
-    Some(
-        facets
-            .iter()
-            .map(|f| f.offset)
-            .fold(f64::INFINITY, f64::min),
-    )
+    match hull::convex_hull_above(wrenches, floor).ok()? {
+        hull::Above::Hull(facets) => Some(least_offset(&facets)),
+        hull::Above::Below(_) => None,
+    }
+}
+
+/// The least offset of `facets` (∞ for none).
+fn least_offset(facets: &[hull::Facet<6>]) -> f64 {
+    facets
+        .iter()
+        .map(|f| f.offset)
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Q1, Q2 and Q3 of the grasp with contacts at `positions` (m) and outward normals `normals`,
