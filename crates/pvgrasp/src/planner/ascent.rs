@@ -409,15 +409,19 @@ impl Planner<'_> {
             // bound costs only its moved contacts' wrenches)
             let support: Option<ContactSupport> = if bounded {
                 wrenches(&current.contacts, &current.normals).ok().map(|w| {
-                    let directions = convex_hull(&w)
-                        .ok()
-                        .map_or_else(bound_directions, |f| f.iter().map(|f| f.normal).collect());
+                    // the facets nearest the origin first: along them most trials that do
+                    // not improve show it soonest (`ContactSupport::bound_above`)
+                    let directions = convex_hull(&w).ok().map_or_else(bound_directions, |mut f| {
+                        f.sort_by(|a, b| a.offset.total_cmp(&b.offset));
+                        f.iter().map(|f| f.normal).collect()
+                    });
                     ContactSupport::new(&w, ascent.quality.cone_edges, directions)
                 })
             } else {
                 None
             };
-            let upper_bound = |m: &[(usize, usize)]| {
+            // the bound of the trial `m` when it is above `least` (else −∞)
+            let upper_bound = |m: &[(usize, usize)], least: f64| {
                 let Some(support) = &support else {
                     return f64::NEG_INFINITY;
                 };
@@ -428,7 +432,9 @@ impl Planner<'_> {
                 moved.map_or(f64::NEG_INFINITY, |moved| {
                     let views: Vec<(usize, &[[f64; 6]])> =
                         moved.iter().map(|(i, w)| (*i, w.as_slice())).collect();
-                    support.bound_with(&views)
+                    support
+                        .bound_above(&views, least)
+                        .unwrap_or(f64::NEG_INFINITY)
                 })
             };
             // the current grasp with contact i moved to grid point k, for each (i, k) of `m`
@@ -478,7 +484,9 @@ impl Planner<'_> {
                         return None;
                     }
                     let value = if bounded {
-                        upper_bound(&m)
+                        // a hair below the floor, so that every trial that improves is kept
+                        let penalty = penalty_moved(&m);
+                        upper_bound(&m, floor + penalty - 1e-12 * floor.abs().max(1.0))
                     } else {
                         value_of(&contacts, &normals)
                     } - penalty_moved(&m);

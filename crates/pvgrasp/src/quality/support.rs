@@ -38,23 +38,34 @@ impl ContactSupport {
     /// `support_bound` of the grasp with each contact `i` of `moved` given the wrenches `w`
     /// instead of its own: min over the directions u of the largest u · w of all contacts.
     pub fn bound_with(&self, moved: &[(usize, &[[f64; 6]])]) -> f64 {
-        self.directions
-            .iter()
-            .zip(&self.maxima)
-            .map(|(u, row)| {
-                let kept = row
-                    .iter()
-                    .enumerate()
-                    .filter(|(c, _)| !moved.iter().any(|(i, _)| i == c))
-                    .map(|(_, &m)| m)
-                    .fold(f64::NEG_INFINITY, f64::max);
-                moved
-                    .iter()
-                    .flat_map(|(_, w)| w.iter())
-                    .map(|x| dot6(u, x))
-                    .fold(kept, f64::max)
-            })
-            .fold(f64::INFINITY, f64::min)
+        self.bound_above(moved, f64::NEG_INFINITY)
+            .unwrap_or(f64::NEG_INFINITY)
+    }
+
+    /// `bound_with` when it is above `floor`; `None` as soon as one direction's support is at
+    /// or below it (a search that only wants trials whose bound beats a floor; with the
+    /// directions in the order of their hull facets' offsets, lowest first — `new` keeps the
+    /// order given — the refusals come after a few).
+    pub fn bound_above(&self, moved: &[(usize, &[[f64; 6]])], floor: f64) -> Option<f64> {
+        let mut least = f64::INFINITY;
+        for (u, row) in self.directions.iter().zip(&self.maxima) {
+            let kept = row
+                .iter()
+                .enumerate()
+                .filter(|(c, _)| !moved.iter().any(|(i, _)| i == c))
+                .map(|(_, &m)| m)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let h = moved
+                .iter()
+                .flat_map(|(_, w)| w.iter())
+                .map(|x| dot6(u, x))
+                .fold(kept, f64::max);
+            if h <= floor {
+                return None;
+            }
+            least = least.min(h);
+        }
+        Some(least)
     }
 }
 
