@@ -20,11 +20,39 @@ pub fn closing_palm(
     centres: &[Vec3],
     joints: &[DVector<f64>],
 ) -> (Isometry3<f64>, f64) {
+    closing_search(hand, fingers, palm, centres, joints, f64::NEG_INFINITY)
+}
+
+/// Whether the palm of [`closing_palm`] has its worst finger within `tolerance` (m): the same
+/// search, ended at the first palm that is (the worst residual only falls as it goes on).
+pub fn closing_reaches(
+    hand: &Hand,
+    fingers: &[usize],
+    palm: &Isometry3<f64>,
+    centres: &[Vec3],
+    joints: &[DVector<f64>],
+    tolerance: f64,
+) -> bool {
+    closing_search(hand, fingers, palm, centres, joints, tolerance).1 <= tolerance
+}
+
+/// [`closing_palm`]'s search, ended as soon as the worst finger is within `enough` (m).
+fn closing_search(
+    hand: &Hand,
+    fingers: &[usize],
+    palm: &Isometry3<f64>,
+    centres: &[Vec3],
+    joints: &[DVector<f64>],
+    enough: f64,
+) -> (Isometry3<f64>, f64) {
     let axis = Unit::new_normalize(palm.rotation * hand.approach_axis);
     let shift = |rotation| closing_shift(hand, fingers, palm, rotation, centres, joints);
     let (mut best, mut worst) = shift(palm.rotation);
     if worst > 1e-3 {
         for k in (-8..=8).filter(|&k| k != 0) {
+            if worst <= enough {
+                break;
+            }
             let turn = UnitQuaternion::from_axis_angle(&axis, (2.5 * k as f64).to_radians());
             let (moved, w) = shift(turn * palm.rotation);
             if w < worst - 1e-6 {

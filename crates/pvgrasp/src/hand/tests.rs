@@ -153,6 +153,35 @@ pub(crate) fn check_kinematics(h: &Hand, n: usize) {
 }
 
 #[test]
+fn closing_reaches_tells_what_closing_palm_finds() {
+    // fingertip centres of three fingers moved off where the open hand has them by up to
+    // 10 cm: the early-ended search says whether the whole one's palm is within the tolerance
+    let h = Hand::builtin();
+    let fingers = [0, 1, 2];
+    let joints: Vec<DVector<f64>> = (0..4).map(|f| open(&h, f)).collect();
+    let palm = Isometry3::identity();
+    let mut rng = crate::rng::SplitMix64::new(5);
+    let (mut within, mut beyond) = (0, 0);
+    for _ in 0..24 {
+        let centres: Vec<Vec3> = fingers
+            .iter()
+            .map(|&f| h.fingertip(f, &joints[f]) + rng.next_unit_vector() * 0.1 * rng.next_f64())
+            .collect();
+        let (_, worst) = closing_palm(&h, &fingers, &palm, &centres, &joints);
+        for tolerance in [1e-4, 1e-3, 4e-3] {
+            let reaches = closing_reaches(&h, &fingers, &palm, &centres, &joints, tolerance);
+            assert_eq!(reaches, worst <= tolerance, "{worst} against {tolerance}");
+            if reaches {
+                within += 1;
+            } else {
+                beyond += 1;
+            }
+        }
+    }
+    assert!(within > 5 && beyond > 5, "{within} within, {beyond} beyond");
+}
+
+#[test]
 fn finger_collisions_are_found_and_clear_fingers_pass() {
     let h = Hand::builtin();
     let relaxed: Vec<DVector<f64>> = (0..4).map(|f| open(&h, f)).collect();

@@ -32,7 +32,7 @@
 
 use super::ascent::{plane_offsets, Climb, TRAIL_SPACING};
 use super::{fingertip_clears_table, Grasp, Planner};
-use crate::hand::{closing_palm, fingertips_apart};
+use crate::hand::{closing_reaches, fingertips_apart};
 use crate::membrane::Snapshot;
 use crate::Vec3;
 use nalgebra::{Unit, UnitQuaternion};
@@ -175,8 +175,14 @@ impl Planner<'_> {
             .zip(&g.normals)
             .map(|(p, v)| p + v * r)
             .collect();
-        closing_palm(self.hand, &self.fingers, &g.palm, &centres, &g.joints).1
-            <= self.params.reach_tolerance
+        closing_reaches(
+            self.hand,
+            &self.fingers,
+            &g.palm,
+            &centres,
+            &g.joints,
+            self.params.reach_tolerance,
+        )
     }
 
     /// Moves the contacts of `paper` the `way` to a start (turned about an axis through c_m,
