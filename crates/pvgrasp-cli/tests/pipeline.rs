@@ -374,6 +374,10 @@ fn compare_writes_table_one() {
         );
         assert!(r["local"].as_f64().unwrap() >= 0.0 && r["global"].as_f64().unwrap() > 0.0);
         assert!(r["d_m_mm"].as_f64().unwrap() >= 0.0);
+        // the serial method: the reconstruction, the search, then the trajectory to its grasp
+        let part = |k: &str| r[k].as_f64().unwrap();
+        assert!(part("global_search_ms") > 0.0 && part("global_trajectory_ms") > 0.0);
+        assert!(part("global_ms") > part("global_search_ms") + part("global_trajectory_ms"));
     }
     let t = &c["time_ms"];
     assert!(t["parallel_local"].as_f64().unwrap() > 0.0);

@@ -91,6 +91,8 @@ pub fn compare_json(object: &str, table: &Table) -> serde_json::Value {
                 "k_cm": r.k_cm, "measure": r.measure.name(), "local": r.local,
                 "global": r.global, "d_m_mm": r.d_m * 1e3,
                 "local_ms": r.local_ms, "global_ms": r.global_ms,
+                "global_search_ms": r.global_search_ms,
+                "global_trajectory_ms": r.global_trajectory_ms,
                 "local_contacts": xyz(&r.local_contacts),
                 "local_within_limits": r.local_within_limits,
                 "global_contacts": xyz(&r.global_contacts),

@@ -221,6 +221,7 @@ pub fn run(args: Args) -> Result<()> {
     println!(
         "contact to the nearest global one; local (ms) the whole parallel plan, global (ms) the"
     );
-    println!("serial reconstruction and the search (compare.json says what was searched).");
+    println!("serial reconstruction, the search and the trajectory to its grasp (compare.json");
+    println!("says what was searched, and each part's time).");
     Ok(())
 }

@@ -2,13 +2,17 @@
 //! result and at the global serial optimum, the largest distance d_M from a local contact to
 //! the nearest global contact, and the wall times of both methods.
 
-use super::{global_search, GlobalOptions, Measure, SearchInput};
+use super::{global_search, GlobalOptions, GlobalResult, Measure, SearchInput};
 use crate::camera::Camera;
 use crate::grasp::{plan_grasp, GraspError, GraspOptions, Mode};
-use crate::hand::Hand;
+use crate::hand::{Hand, HandPreshape};
+use crate::membrane::Snapshot;
+use crate::planner::SurfaceQuery;
 use crate::reconstruction::reconstruct;
 use crate::silhouette::Silhouette;
+use crate::trajectory::{Pose, Trajectory};
 use crate::Vec3;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The pair moves of Table I's local climbs (`Ascent::pair_ring`), which `compare` and `demo`
@@ -28,10 +32,14 @@ pub struct TableRow {
     pub global: f64,
     /// d_M: the largest distance from a local contact to the nearest global contact (m).
     pub d_m: f64,
-    /// Wall times (ms): the local parallel plan (reconstruction and planning together), and
-    /// the serial global method (the reconstruction to rest, then this measure's search).
+    /// Wall times (ms): the local parallel plan (reconstruction, planning and trajectory
+    /// together), and the serial global method (the reconstruction to rest, then this
+    /// measure's search, then the trajectory to its grasp: Fig. 1's serial algorithm), with
+    /// the search's and the trajectory's own parts of it.
     pub local_ms: f64,
     pub global_ms: f64,
+    pub global_search_ms: f64,
+    pub global_trajectory_ms: f64,
     /// The local grasp's contacts and the global optimum's (m), and the search's candidate set
     /// and method.
     pub local_contacts: Vec<Vec3>,
@@ -60,6 +68,36 @@ impl Table {
             self.rows.iter().map(|r| r.global_ms).sum::<f64>() / n,
         )
     }
+}
+
+/// The serial method's last stage (Fig. 1): the fingers' trajectory from the hand preshape to
+/// the global grasp `found` on `surface`, held δ_f round it, then the closing (as the parallel
+/// plan's, with no via points between).
+fn serial_trajectory(
+    hand: &Hand,
+    preshape: &HandPreshape,
+    surface: &Snapshot,
+    found: &GlobalResult,
+    opts: &GraspOptions,
+) -> Trajectory {
+    let mut generator = crate::grasp::generator(hand, preshape, opts);
+    let delta = opts.planner.safety_distance;
+    let query = SurfaceQuery::new(surface).map(Arc::new);
+    let standoffs: Vec<f64> = found
+        .contacts
+        .iter()
+        .zip(&found.normals)
+        .map(|(p, v)| query.as_ref().map_or(delta, |q| q.standoff(p, v, delta)))
+        .collect();
+    if let Some(q) = query {
+        generator.hold_on(q);
+    }
+    generator.finish_at(&Pose {
+        contacts: &found.contacts,
+        normals: &found.normals,
+        palm: &found.hand.palm,
+        standoffs: &standoffs,
+    })
 }
 
 /// d_M (m): the largest distance from a point of `local` to the nearest point of `global`.
@@ -149,6 +187,11 @@ pub fn table_one(
             let t = Instant::now();
             let found = global_search(&input, &search_opts);
             let search_ms = t.elapsed().as_secs_f64() * 1e3;
+            let t = Instant::now();
+            if let Some(g) = &found {
+                serial_trajectory(hand, &first.hand_preshape, &surface, g, opts);
+            }
+            let trajectory_ms = t.elapsed().as_secs_f64() * 1e3;
             let (value, contacts, search) = match found {
                 Some(g) => (g.value, g.contacts, g.search),
                 None => (
@@ -164,7 +207,9 @@ pub fn table_one(
                 global: value,
                 d_m: largest_nearest_distance(&plan.grasp.contacts, &contacts),
                 local_ms: *local_ms,
-                global_ms: reconstruction_ms + search_ms,
+                global_ms: reconstruction_ms + search_ms + trajectory_ms,
+                global_search_ms: search_ms,
+                global_trajectory_ms: trajectory_ms,
                 local_contacts: plan.grasp.contacts.clone(),
                 local_within_limits: input
                     .plane_constraints_hold(&plan.grasp.contacts, &search_opts),

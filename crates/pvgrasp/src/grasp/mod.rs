@@ -308,7 +308,7 @@ impl Observer for Watch<'_> {
 
 /// The trajectory generator for `hp`'s fingers, starting from the hand preshape (its joints
 /// and its grasp).
-fn generator<'h>(
+pub(crate) fn generator<'h>(
     hand: &'h Hand,
     hp: &HandPreshape,
     opts: &GraspOptions,

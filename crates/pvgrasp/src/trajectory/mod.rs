@@ -164,6 +164,17 @@ impl Trajectory {
 }
 
 /// A control point: per finger the touch point and normal, and the palm.
+/// A final grasp for [`TrajectoryGenerator::finish_at`]: the contacts (m) with their outward
+/// unit normals, in the fingers' order, the palm (palm → world), and each fingertip's standoff
+/// along its normal where the approach ends (m; δ_f, or more at a crease).
+#[derive(Clone, Copy, Debug)]
+pub struct Pose<'a> {
+    pub contacts: &'a [Vec3],
+    pub normals: &'a [Vec3],
+    pub palm: &'a Isometry3<f64>,
+    pub standoffs: &'a [f64],
+}
+
 #[derive(Clone, Debug)]
 struct Control {
     touch: Vec<Vec3>,
@@ -173,16 +184,6 @@ struct Control {
 }
 
 impl Control {
-    /// The grasp's touch points, each at its fingertip's standoff.
-    fn of(grasp: &Grasp) -> Self {
-        Self::at(
-            &grasp.contacts,
-            &grasp.normals,
-            &grasp.palm,
-            &grasp.standoffs,
-        )
-    }
-
     fn at(contacts: &[Vec3], normals: &[Vec3], palm: &Isometry3<f64>, offsets: &[f64]) -> Self {
         Self {
             touch: contacts
@@ -350,11 +351,22 @@ impl<'h> TrajectoryGenerator<'h> {
 
     /// Ends the approach on `last` (the final grasp, met exactly), adds the closing and times
     /// the whole (see the module docs).
-    pub fn finish(mut self, last: &Grasp) -> Trajectory {
+    pub fn finish(self, last: &Grasp) -> Trajectory {
+        self.finish_at(&Pose {
+            contacts: &last.contacts,
+            normals: &last.normals,
+            palm: &last.palm,
+            standoffs: &last.standoffs,
+        })
+    }
+
+    /// `finish` on a final grasp given as its pose: the serial method's trajectory, from the
+    /// hand preshape straight to a grasp found on the whole surface (`global::compare`).
+    pub fn finish_at(mut self, last: &Pose) -> Trajectory {
         if self.filtered.is_none() {
-            self.push(last);
+            self.push_pose(last.contacts, last.normals, last.palm);
         }
-        let mut end = Control::of(last);
+        let mut end = Control::at(last.contacts, last.normals, last.palm, last.standoffs);
         end.touch = end
             .touch
             .into_iter()
@@ -386,7 +398,7 @@ impl<'h> TrajectoryGenerator<'h> {
                     + (closed.translation.vector - last.palm.translation.vector) * blend;
                 let turn = last.palm.rotation.slerp(&closed.rotation, blend);
                 let palm = Isometry3::from_parts(Translation3::from(at), turn);
-                self.solve(points, last.normals.clone(), offset, palm)
+                self.solve(points, last.normals.to_vec(), offset, palm)
             })
             .collect();
         self.time(closing)
@@ -395,9 +407,9 @@ impl<'h> TrajectoryGenerator<'h> {
     /// The palm for the closed grasp: `last`'s, moved so that the fingers reach their contacts
     /// (fingertip spheres on them) from the approach's last joints (`hand::closing_palm`). The
     /// closing moves the palm there as the offset shrinks.
-    fn closing_palm(&self, last: &Grasp) -> Isometry3<f64> {
-        let centres = self.centres(&last.contacts, &last.normals);
-        closing_palm(self.hand, &self.fingers, &last.palm, &centres, &self.joints).0
+    fn closing_palm(&self, last: &Pose) -> Isometry3<f64> {
+        let centres = self.centres(last.contacts, last.normals);
+        closing_palm(self.hand, &self.fingers, last.palm, &centres, &self.joints).0
     }
 
     /// The fingertip centres on touch points `points` (m) with outward normals `normals`: the
