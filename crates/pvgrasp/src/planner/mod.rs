@@ -53,6 +53,7 @@ mod refine;
 pub use refine::Pin;
 mod ascent;
 mod starts;
+mod trail;
 pub(crate) use ascent::stage_moves;
 pub use ascent::Ascent;
 mod params;

@@ -30,7 +30,8 @@
 //! 84% → 100%; the bottle's k_cm = 1 Q1 40% → 96%, k_cm = 0 Q2 16% → 91%. The local plan takes
 //! about twice as long (the teddy 35–63 → 60–142 ms on 2 cores).
 
-use super::ascent::{plane_offsets, Climb, TRAIL_SPACING};
+use super::ascent::{plane_offsets, TRAIL_SPACING};
+use super::trail::Climb;
 use super::{fingertip_clears_table, Grasp, Planner};
 use crate::hand::{closing_reaches, fingertips_apart};
 use crate::membrane::Snapshot;
