@@ -12,32 +12,11 @@ use nalgebra::{DVector, Isometry3, Translation3, Unit, UnitQuaternion};
 /// 20 times against the fingers' mean shortfall, each move kept while the worst finger falls
 /// less short; when a finger still misses by more than 1 mm, the same from the palm turned about
 /// the approach axis by up to ±20° (2.5° steps), keeping the turn that reaches best. Returns the
-/// palm and its worst finger's residual (m).
+/// palm and its worst finger's residual (m). The search ends early once the worst finger is
+/// within `enough` (m; −∞ for the best palm): the worst residual only falls as it goes on, so
+/// whether the best palm is within a tolerance is whether this one is (a start's climb is kept
+/// only where the hand closes on it, and most that do close early).
 pub fn closing_palm(
-    hand: &Hand,
-    fingers: &[usize],
-    palm: &Isometry3<f64>,
-    centres: &[Vec3],
-    joints: &[DVector<f64>],
-) -> (Isometry3<f64>, f64) {
-    closing_search(hand, fingers, palm, centres, joints, f64::NEG_INFINITY)
-}
-
-/// Whether the palm of [`closing_palm`] has its worst finger within `tolerance` (m): the same
-/// search, ended at the first palm that is (the worst residual only falls as it goes on).
-pub fn closing_reaches(
-    hand: &Hand,
-    fingers: &[usize],
-    palm: &Isometry3<f64>,
-    centres: &[Vec3],
-    joints: &[DVector<f64>],
-    tolerance: f64,
-) -> bool {
-    closing_search(hand, fingers, palm, centres, joints, tolerance).1 <= tolerance
-}
-
-/// [`closing_palm`]'s search, ended as soon as the worst finger is within `enough` (m).
-fn closing_search(
     hand: &Hand,
     fingers: &[usize],
     palm: &Isometry3<f64>,

@@ -21,7 +21,7 @@ mod urdf;
 
 pub use barrier::{barrier_forces, barriers, Barrier, BarrierGains};
 pub use chain::{ActuatedJoint, Chain, ChainJoint, Drive, IkOptions, IkSolution, Motion};
-pub use closing::{closing_palm, closing_reaches};
+pub use closing::closing_palm;
 pub use collision::{capsules, fingers_collide, fingertips_apart, Capsule};
 pub use describe::{describe, FingerDescription, HandDescription, JointDescription, Workspace};
 pub use preshape::{preshape_hand, HandPreshape, HandPreshapeError, PreshapeOptions};

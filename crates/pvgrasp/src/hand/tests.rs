@@ -153,9 +153,9 @@ pub(crate) fn check_kinematics(h: &Hand, n: usize) {
 }
 
 #[test]
-fn closing_reaches_tells_what_closing_palm_finds() {
+fn a_closing_ended_when_enough_tells_what_the_whole_one_finds() {
     // fingertip centres of three fingers moved off where the open hand has them by up to
-    // 10 cm: the early-ended search says whether the whole one's palm is within the tolerance
+    // 10 cm: the search ended once within a tolerance says whether the best palm is
     let h = Hand::builtin();
     let fingers = [0, 1, 2];
     let joints: Vec<DVector<f64>> = (0..4).map(|f| open(&h, f)).collect();
@@ -167,9 +167,10 @@ fn closing_reaches_tells_what_closing_palm_finds() {
             .iter()
             .map(|&f| h.fingertip(f, &joints[f]) + rng.next_unit_vector() * 0.1 * rng.next_f64())
             .collect();
-        let (_, worst) = closing_palm(&h, &fingers, &palm, &centres, &joints);
+        let closing = |enough| closing_palm(&h, &fingers, &palm, &centres, &joints, enough).1;
+        let worst = closing(f64::NEG_INFINITY);
         for tolerance in [1e-4, 1e-3, 4e-3] {
-            let reaches = closing_reaches(&h, &fingers, &palm, &centres, &joints, tolerance);
+            let reaches = closing(tolerance) <= tolerance;
             assert_eq!(reaches, worst <= tolerance, "{worst} against {tolerance}");
             if reaches {
                 within += 1;

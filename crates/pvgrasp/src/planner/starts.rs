@@ -33,7 +33,7 @@
 use super::ascent::{plane_offsets, TRAIL_SPACING};
 use super::trail::Climb;
 use super::{fingertip_clears_table, Grasp, Planner};
-use crate::hand::{closing_reaches, fingertips_apart};
+use crate::hand::{closing_palm, fingertips_apart};
 use crate::membrane::Snapshot;
 use crate::Vec3;
 use nalgebra::{Unit, UnitQuaternion};
@@ -176,14 +176,16 @@ impl Planner<'_> {
             .zip(&g.normals)
             .map(|(p, v)| p + v * r)
             .collect();
-        closing_reaches(
+        let tolerance = self.params.reach_tolerance;
+        closing_palm(
             self.hand,
             &self.fingers,
             &g.palm,
             &centres,
             &g.joints,
-            self.params.reach_tolerance,
+            tolerance,
         )
+        .1 <= tolerance
     }
 
     /// Moves the contacts of `paper` the `way` to a start (turned about an axis through c_m,

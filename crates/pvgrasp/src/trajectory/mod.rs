@@ -409,7 +409,16 @@ impl<'h> TrajectoryGenerator<'h> {
     /// closing moves the palm there as the offset shrinks.
     fn closing_palm(&self, last: &Pose) -> Isometry3<f64> {
         let centres = self.centres(last.contacts, last.normals);
-        closing_palm(self.hand, &self.fingers, last.palm, &centres, &self.joints).0
+        let best = f64::NEG_INFINITY;
+        closing_palm(
+            self.hand,
+            &self.fingers,
+            last.palm,
+            &centres,
+            &self.joints,
+            best,
+        )
+        .0
     }
 
     /// The fingertip centres on touch points `points` (m) with outward normals `normals`: the
