@@ -99,7 +99,7 @@
 //! the bound; up to six rings 36 ms with the bound, 22 ms with the hulls given up early. The
 //! facet at which a hull is given up is kept, and a later candidate whose support along a kept
 //! facet's normal is no higher than the current value is refused without a hull
-//! (`quality::Cuts`; on the teddy's k_cm = 0 Q3 climbs, 1,062 of the 1,328 hulls that showed
+//! (`quality::Cuts`; on the teddy's k_cm = 0 Q3 climbs, 1,007 of the 1,328 hulls that showed
 //! a candidate no better); a candidate's bound is given up at the first facet that shows it no
 //! better (`ContactSupport::bound_above`, the facets nearest the origin first): with these and
 //! the IK's stall stop (`IkOptions::stall`), 18 ms.

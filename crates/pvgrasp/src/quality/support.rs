@@ -77,8 +77,8 @@ const CUT_MARGIN: f64 = 1e-9;
 /// normals of the facets at which earlier hulls were given up are kept, and a grasp whose
 /// support along one of them is at or below the floor is refused without a hull — that
 /// facet's support bounds ε from above as any direction's does. The same answers as
-/// `epsilon_above`: on the teddy's Q3 climbs from ten starts, 1,062 of the 1,328 hulls that
-/// only showed a trial no better were refused so, by 266 normals.
+/// `epsilon_above`: on the teddy's Q3 climbs from ten starts, 1,007 of the 1,328 hulls that
+/// only showed a trial no better were refused so (each climb keeping its own; 321 normals in all).
 #[derive(Clone, Debug, Default)]
 pub struct Cuts {
     normals: Vec<[f64; 6]>,
