@@ -189,7 +189,13 @@ pub fn table_one(
             let search_ms = t.elapsed().as_secs_f64() * 1e3;
             let t = Instant::now();
             if let Some(g) = &found {
-                serial_trajectory(hand, &first.hand_preshape, &surface, g, opts);
+                std::hint::black_box(serial_trajectory(
+                    hand,
+                    &first.hand_preshape,
+                    &surface,
+                    g,
+                    opts,
+                ));
             }
             let trajectory_ms = t.elapsed().as_secs_f64() * 1e3;
             let (value, contacts, search) = match found {
