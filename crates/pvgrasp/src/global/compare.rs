@@ -5,7 +5,7 @@
 use super::{global_search, GlobalOptions, GlobalResult, Measure, SearchInput};
 use crate::camera::Camera;
 use crate::grasp::{plan_grasp, GraspError, GraspOptions, Mode};
-use crate::hand::{Hand, HandPreshape};
+use crate::hand::{preshape_hand, Hand, HandPreshape};
 use crate::membrane::Snapshot;
 use crate::planner::SurfaceQuery;
 use crate::reconstruction::reconstruct;
@@ -33,9 +33,9 @@ pub struct TableRow {
     /// d_M: the largest distance from a local contact to the nearest global contact (m).
     pub d_m: f64,
     /// Wall times (ms): the local parallel plan (reconstruction, planning and trajectory
-    /// together), and the serial global method (the reconstruction to rest, then this
-    /// measure's search, then the trajectory to its grasp: Fig. 1's serial algorithm), with
-    /// the search's and the trajectory's own parts of it.
+    /// together), and the serial global method (the reconstruction to rest and the hand
+    /// preshape, then this measure's search, then the trajectory to its grasp: Fig. 1's serial
+    /// algorithm), with the search's and the trajectory's own parts of it.
     pub local_ms: f64,
     pub global_ms: f64,
     pub global_search_ms: f64,
@@ -130,9 +130,17 @@ pub fn table_one(
     k_cms: &[f64],
     global: &GlobalOptions,
 ) -> Result<Table, GraspError> {
-    // the serial method's reconstruction, to rest, timed on its own
+    // the serial method's reconstruction, to rest, and its hand preshape, timed on their own
     let t = Instant::now();
-    reconstruct(views, table, &opts.reconstruction, |_| {}).map_err(GraspError::Preshape)?;
+    let serial =
+        reconstruct(views, table, &opts.reconstruction, |_| {}).map_err(GraspError::Preshape)?;
+    std::hint::black_box(preshape_hand(
+        hand,
+        &serial.preshape.ellipsoid,
+        &opts.fingers,
+        table,
+        &opts.preshape,
+    )?);
     let reconstruction_ms = t.elapsed().as_secs_f64() * 1e3;
     let climbing = opts.planner.ascent.measure.is_some();
     let mut rows = Vec::new();
