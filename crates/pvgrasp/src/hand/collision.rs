@@ -75,16 +75,22 @@ pub fn fingers_collide(
     None
 }
 
+/// The centres of fingertip spheres of radius `radius` (m) touching the object at `contacts`
+/// (m) on the side of their outward unit `normals`: p + r v each.
+pub fn fingertip_centres(contacts: &[Vec3], normals: &[Vec3], radius: f64) -> Vec<Vec3> {
+    contacts
+        .iter()
+        .zip(normals)
+        .map(|(p, v)| p + v * radius)
+        .collect()
+}
+
 /// Whether the fingertip spheres (of radius `radius`, m) touching the object at `contacts` (m)
 /// on the side of their outward `normals` keep apart: no two overlap once the hand has closed
 /// on the grasp. (The finger check of the planner and of the search is made at the standoff
 /// δ_f, where two fingertips on nearby points of diverging normals still clear each other.)
 pub fn fingertips_apart(contacts: &[Vec3], normals: &[Vec3], radius: f64) -> bool {
-    let centres: Vec<Vec3> = contacts
-        .iter()
-        .zip(normals)
-        .map(|(p, n)| p + n * radius)
-        .collect();
+    let centres = fingertip_centres(contacts, normals, radius);
     centres.iter().enumerate().all(|(i, a)| {
         centres[i + 1..]
             .iter()

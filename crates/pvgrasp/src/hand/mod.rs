@@ -22,7 +22,7 @@ mod urdf;
 pub use barrier::{barrier_forces, barriers, Barrier, BarrierGains};
 pub use chain::{ActuatedJoint, Chain, ChainJoint, Drive, IkOptions, IkSolution, Motion};
 pub use closing::closing_palm;
-pub use collision::{capsules, fingers_collide, fingertips_apart, Capsule};
+pub use collision::{capsules, fingers_collide, fingertip_centres, fingertips_apart, Capsule};
 pub use describe::{describe, FingerDescription, HandDescription, JointDescription, Workspace};
 pub use preshape::{preshape_hand, HandPreshape, HandPreshapeError, PreshapeOptions};
 pub use urdf::{hand_from_urdf, HandConfig};

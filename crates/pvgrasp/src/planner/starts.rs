@@ -33,7 +33,7 @@
 use super::ascent::{plane_offsets, TRAIL_SPACING};
 use super::trail::Climb;
 use super::{fingertip_clears_table, Grasp, Planner};
-use crate::hand::{closing_palm, fingertips_apart};
+use crate::hand::{closing_palm, fingertip_centres, fingertips_apart};
 use crate::membrane::Snapshot;
 use crate::Vec3;
 use nalgebra::{Unit, UnitQuaternion};
@@ -169,13 +169,7 @@ impl Planner<'_> {
         let Some(g) = self.history.last() else {
             return false;
         };
-        let r = self.hand.fingertip_radius;
-        let centres: Vec<_> = g
-            .contacts
-            .iter()
-            .zip(&g.normals)
-            .map(|(p, v)| p + v * r)
-            .collect();
+        let centres = fingertip_centres(&g.contacts, &g.normals, self.hand.fingertip_radius);
         let tolerance = self.params.reach_tolerance;
         closing_palm(
             self.hand,

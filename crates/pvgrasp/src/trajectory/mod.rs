@@ -46,7 +46,7 @@ mod follow;
 pub mod spline;
 mod timing;
 
-use crate::hand::{closing_palm, Hand, IkOptions};
+use crate::hand::{closing_palm, fingertip_centres, Hand, IkOptions};
 use crate::planner::{Grasp, SurfaceQuery};
 use crate::Vec3;
 use follow::follow;
@@ -424,8 +424,7 @@ impl<'h> TrajectoryGenerator<'h> {
     /// The fingertip centres on touch points `points` (m) with outward normals `normals`: the
     /// fingertip radius off them.
     fn centres(&self, points: &[Vec3], normals: &[Vec3]) -> Vec<Vec3> {
-        let r = self.hand.fingertip_radius;
-        points.iter().zip(normals).map(|(p, v)| p + v * r).collect()
+        fingertip_centres(points, normals, self.hand.fingertip_radius)
     }
 
     /// Generates every segment whose four control points are known.
