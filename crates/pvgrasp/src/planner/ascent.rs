@@ -108,8 +108,8 @@
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
 
 use super::trail::Climb;
-use super::{fingertip_clears_table, keeps_order, Grasp, GraspPlane, Planner};
-use crate::hand::{fingers_collide, fingertips_apart};
+use super::{fingertip_clears_table, keeps_order, Grasp, Planner};
+use crate::hand::fingers_collide;
 use crate::membrane::{Grid, Snapshot};
 use crate::quality::hull::convex_hull;
 use crate::quality::{
@@ -350,13 +350,7 @@ impl Planner<'_> {
         // the cone wrenches of a contact at grid point k
         let wrenches_at = |k: usize| wrenches(&snap.positions[k..=k], &snap.normals[k..=k]);
         let approach = self.approach;
-        let preshape_normal = self.preshape_normal;
-        let plane_of = |p: &[Vec3]| plane_offsets(p, &c_m, &approach, &preshape_normal);
-        let through_center = self.params.gains.k_cm > 0.0;
-        let (start_distance, start_tilt) = plane_of(&start.contacts);
-        let plane_limit = start_distance.max(ascent.plane_tolerance);
-        let tilt_limit = start_tilt.max(ascent.max_plane_tilt);
-        let reach_limit = start.ik_residual.max(self.params.reach_tolerance);
+        let limits = self.climb_limits(snap, &start);
         let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
         let rest = self.rest.clone().filter(|q| q.step() == snap.step);
         let table = self.table;
@@ -463,11 +457,8 @@ impl Planner<'_> {
                         return None;
                     }
                     let (contacts, normals) = moved_to(&m);
-                    let (distance, tilt) = plane_of(&contacts);
-                    if !fingertips_apart(&contacts, &normals, radius)
+                    if !limits.allow(&contacts, &normals)
                         || !keeps_order(&contacts, &c_m, &approach)
-                        || (through_center && distance > plane_limit)
-                        || tilt > tilt_limit
                     {
                         return None;
                     }
@@ -510,7 +501,7 @@ impl Planner<'_> {
                     self.points[i] = k;
                 }
                 let trial = self.evaluate_at(snap, contacts, normals);
-                if self.hand_holds(&trial, reach_limit) {
+                if self.hand_holds(&trial, limits.reach) {
                     taken = Some((c, trial));
                     break;
                 }
@@ -566,22 +557,6 @@ impl Planner<'_> {
             .collect();
         grasp.ik_residual <= reach_limit && fingers_collide(self.hand, &configs).is_none()
     }
-}
-
-/// The grasp plane of `contacts` (m): its distance from `c_m` (m) and its tilt (rad) from the
-/// plane of unit normal `preshape_normal` (the hand preshape's), its normal turned against
-/// `approach`.
-pub(super) fn plane_offsets(
-    contacts: &[Vec3],
-    c_m: &Vec3,
-    approach: &Vec3,
-    preshape_normal: &Vec3,
-) -> (f64, f64) {
-    let plane = GraspPlane::fit(contacts, &-approach);
-    (
-        (c_m - plane.centroid).dot(&plane.normal).abs(),
-        plane.tilt_from(preshape_normal),
-    )
 }
 
 /// The index of the point of `positions` nearest `p`.

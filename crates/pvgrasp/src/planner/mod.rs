@@ -52,6 +52,7 @@ pub use surface::{Closest, SurfaceQuery};
 mod refine;
 pub use refine::Pin;
 mod ascent;
+mod limits;
 mod starts;
 mod trail;
 pub(crate) use ascent::stage_moves;

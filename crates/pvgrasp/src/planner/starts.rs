@@ -30,10 +30,10 @@
 //! 84% → 100%; the bottle's k_cm = 1 Q1 40% → 96%, k_cm = 0 Q2 16% → 91%. The local plan takes
 //! about twice as long (the teddy 35–63 → 60–142 ms on 2 cores).
 
-use super::ascent::{plane_offsets, TRAIL_SPACING};
+use super::ascent::TRAIL_SPACING;
 use super::trail::Climb;
 use super::{fingertip_clears_table, Grasp, Planner};
-use crate::hand::{closing_palm, fingertip_centres, fingertips_apart};
+use crate::hand::{closing_palm, fingertip_centres};
 use crate::membrane::Snapshot;
 use crate::Vec3;
 use nalgebra::{Unit, UnitQuaternion};
@@ -190,14 +190,8 @@ impl Planner<'_> {
         let Some(rest) = self.rest.clone().filter(|q| q.step() == snap.step) else {
             return false;
         };
-        let ascent = self.params.ascent;
         let (c_m, _) = self.center_of_mass(snap);
-        let (approach, preshape_normal) = (self.approach, self.preshape_normal);
-        let (distance, tilt) = plane_offsets(&paper.contacts, &c_m, &approach, &preshape_normal);
-        let plane_limit = distance.max(ascent.plane_tolerance);
-        let tilt_limit = tilt.max(ascent.max_plane_tilt);
-        let reach_limit = paper.ik_residual.max(self.params.reach_tolerance);
-        let through_center = self.params.gains.k_cm > 0.0;
+        let limits = self.climb_limits(snap, paper);
         let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
         let axis = way.axis;
         let arc = paper
@@ -241,15 +235,11 @@ impl Planner<'_> {
                 continue;
             }
             last.clone_from(&contacts);
-            let (d, t) = plane_offsets(&contacts, &c_m, &approach, &preshape_normal);
-            if (through_center && d > plane_limit)
-                || t > tilt_limit
-                || !fingertips_apart(&contacts, &normals, radius)
-            {
+            if !limits.allow(&contacts, &normals) {
                 return false;
             }
             let grasp = self.evaluate_at(snap, contacts.clone(), normals);
-            if !self.hand_holds(&grasp, reach_limit) {
+            if !self.hand_holds(&grasp, limits.reach) {
                 return false;
             }
             self.history.push(Grasp {
