@@ -42,8 +42,8 @@ use crate::planner::{angle_about, fingertip_clears_table, stage_moves, Ascent, G
 use crate::quality::hull::convex_hull;
 pub use crate::quality::Measure;
 use crate::quality::{
-    bound_directions, cone_wrenches, epsilon_above, grasp_quality, support_bound, Quality,
-    QualityOptions,
+    bound_directions, cone_wrenches, epsilon_above, epsilon_of_signed, grasp_quality,
+    support_bound, Quality, QualityOptions,
 };
 use crate::rng::SplitMix64;
 use crate::Vec3;
@@ -268,12 +268,7 @@ impl SearchInput<'_> {
                 let (p, n) = self.contacts(points);
                 let w = cone_wrenches(&p, &n, &self.center_of_mass, self.max_radius, &opts.quality)
                     .ok()?;
-                let d = epsilon_above(&w, floor.max(0.0))?;
-                if d > 1e-12 {
-                    d
-                } else {
-                    0.0
-                }
+                epsilon_of_signed(epsilon_above(&w, floor.max(0.0))?)
             }
             _ => self.value(points, opts)?,
         };

@@ -462,13 +462,13 @@ impl Planner<'_> {
                     {
                         return None;
                     }
+                    let penalty = penalty_moved(&m);
                     let value = if bounded {
                         // a hair below the floor, so that every trial that improves is kept
-                        let penalty = penalty_moved(&m);
                         upper_bound(&m, floor + penalty - 1e-12 * floor.abs().max(1.0))
                     } else {
                         value_of(&contacts, &normals)
-                    } - penalty_moved(&m);
+                    } - penalty;
                     improves(value).then_some(Candidate {
                         moves: m,
                         value,

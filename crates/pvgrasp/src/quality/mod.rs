@@ -255,9 +255,16 @@ pub fn tangents(n: &Vec3) -> (Vec3, Vec3) {
 /// Q3 of `wrenches`: the distance from the origin to the nearest facet of their convex hull
 /// when the origin is inside by more than 1e-12, else 0.
 pub fn epsilon(wrenches: &[[f64; 6]]) -> f64 {
-    match signed_epsilon(wrenches) {
-        Some(d) if d > 1e-12 => d,
-        _ => 0.0,
+    signed_epsilon(wrenches).map_or(0.0, epsilon_of_signed)
+}
+
+/// Q3 from a signed ε (`signed_epsilon`): itself when the origin is inside the hull by more
+/// than 1e-12, else 0.
+pub fn epsilon_of_signed(signed: f64) -> f64 {
+    if signed > 1e-12 {
+        signed
+    } else {
+        0.0
     }
 }
 

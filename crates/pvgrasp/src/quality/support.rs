@@ -36,16 +36,11 @@ impl ContactSupport {
     }
 
     /// `support_bound` of the grasp with each contact `i` of `moved` given the wrenches `w`
-    /// instead of its own: min over the directions u of the largest u · w of all contacts.
-    pub fn bound_with(&self, moved: &[(usize, &[[f64; 6]])]) -> f64 {
-        self.bound_above(moved, f64::NEG_INFINITY)
-            .unwrap_or(f64::NEG_INFINITY)
-    }
-
-    /// `bound_with` when it is above `floor`; `None` as soon as one direction's support is at
-    /// or below it (a search that only wants trials whose bound beats a floor; with the
-    /// directions in the order of their hull facets' offsets, lowest first — `new` keeps the
-    /// order given — the refusals come after a few).
+    /// instead of its own — min over the directions u of the largest u · w of all contacts —
+    /// when it is above `floor`; `None` as soon as one direction's support is at or below it
+    /// (a search that only wants trials whose bound beats a floor; with the directions in the
+    /// order of their hull facets' offsets, lowest first — `new` keeps the order given — the
+    /// refusals come after a few; `floor` = −∞ for the bound itself).
     pub fn bound_above(&self, moved: &[(usize, &[[f64; 6]])], floor: f64) -> Option<f64> {
         let mut least = f64::INFINITY;
         for (u, row) in self.directions.iter().zip(&self.maxima) {
@@ -136,7 +131,11 @@ mod tests {
                 let v: Vec<Vec3> = p.iter().map(|q| q - c).collect();
                 let w = cone_wrenches(&p, &v, &c, 0.1, &opts).unwrap();
                 let support = ContactSupport::new(&w, opts.cone_edges, directions.clone());
-                assert_eq!(support.bound_with(&[]), support_bound(&w, &directions));
+                let unbounded = f64::NEG_INFINITY;
+                assert_eq!(
+                    support.bound_above(&[], unbounded),
+                    Some(support_bound(&w, &directions))
+                );
                 let (q1, q2) = (point(), point());
                 for i in 0..n {
                     for j in i..n {
@@ -153,8 +152,8 @@ mod tests {
                             vec![(i, own(i)), (j, own(j))]
                         };
                         assert_eq!(
-                            support.bound_with(&moved),
-                            support_bound(&full, &directions),
+                            support.bound_above(&moved, unbounded),
+                            Some(support_bound(&full, &directions)),
                             "{n} contacts, {i} and {j} moved"
                         );
                     }
