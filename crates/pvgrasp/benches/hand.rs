@@ -29,6 +29,21 @@ fn benches(c: &mut Criterion) {
             black_box(chain.inverse(&targets[k], &q, &IkOptions::default()))
         })
     });
+    // a quarter farther from the finger's base than reachable ones, mostly out of reach, as
+    // the climbs' refused trials ask (the warm start and two restarts, each to its stall)
+    let base = chain.joints[0].origin.translation.vector;
+    let far: Vec<Vec3> = targets.iter().map(|t| base + (t - base) * 1.25).collect();
+    let planner_ik = IkOptions {
+        tolerance: 1e-4,
+        restarts: 2,
+        ..IkOptions::default()
+    };
+    g.bench_function("finger IK to a target out of reach", |b| {
+        b.iter(|| {
+            k = (k + 1) % far.len();
+            black_box(chain.inverse(&far[k], &q, &planner_ik))
+        })
+    });
     let palm = Isometry3::translation(0.0, 0.0, 0.3);
     let open: Vec<DVector<f64>> = (0..4)
         .map(|_| DVector::from_vec(vec![0.0, -0.7, 0.8, 0.5]))

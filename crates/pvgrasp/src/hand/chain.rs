@@ -2,6 +2,7 @@
 //! position Jacobian, damped-least-squares inverse kinematics within the joint limits, and the
 //! manipulability index. Everything is in the palm frame (m, rad).
 
+use super::box_qp::BoxQp;
 use crate::rng::SplitMix64;
 use crate::Vec3;
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion};
@@ -133,26 +134,31 @@ impl Chain {
         self.actuated.len()
     }
 
-    /// The position of every chain joint for actuated positions `q`.
-    fn joint_positions(&self, q: &DVector<f64>) -> Vec<f64> {
-        self.joints
-            .iter()
-            .map(|j| match j.drive {
-                Drive::Actuated(k) => q[k],
-                Drive::Mimic {
-                    of,
-                    multiplier,
-                    offset,
-                } => multiplier * q[of] + offset,
-            })
-            .collect()
+    /// The position of chain joint `j` for actuated positions `q`.
+    fn joint_position(j: &ChainJoint, q: &[f64]) -> f64 {
+        match j.drive {
+            Drive::Actuated(k) => q[k],
+            Drive::Mimic {
+                of,
+                multiplier,
+                offset,
+            } => multiplier * q[of] + offset,
+        }
     }
 
     /// The frame of every chain joint after its motion, and the fingertip frame (palm frame).
     pub fn frames(&self, q: &DVector<f64>) -> (Vec<Isometry3<f64>>, Isometry3<f64>) {
-        let mut t = Isometry3::identity();
         let mut frames = Vec::with_capacity(self.joints.len());
-        for (j, v) in self.joints.iter().zip(self.joint_positions(q)) {
+        let tip = self.frames_into(q.as_slice(), &mut frames);
+        (frames, tip)
+    }
+
+    /// `frames` into `frames` (cleared first; no allocation once it has the room).
+    fn frames_into(&self, q: &[f64], frames: &mut Vec<Isometry3<f64>>) -> Isometry3<f64> {
+        frames.clear();
+        let mut t = Isometry3::identity();
+        for j in &self.joints {
+            let v = Self::joint_position(j, q);
             t *= j.origin;
             t *= match j.motion {
                 Motion::Revolute => Isometry3::from_parts(
@@ -166,7 +172,7 @@ impl Chain {
             };
             frames.push(t);
         }
-        (frames, t * self.tip)
+        t * self.tip
     }
 
     /// The fingertip centre (m, palm frame).
@@ -176,10 +182,22 @@ impl Chain {
 
     /// The fingertip centre and the position Jacobian ∂p/∂q (3 × dof; m/rad or m/m).
     pub fn jacobian(&self, q: &DVector<f64>) -> (Vec3, DMatrix<f64>) {
-        let (frames, tip) = self.frames(q);
-        let p = tip.translation.vector;
-        let mut jac = DMatrix::zeros(3, self.dof());
-        for (j, f) in self.joints.iter().zip(&frames) {
+        let mut columns = vec![Vec3::zeros(); self.dof()];
+        let p = self.jacobian_into(q.as_slice(), &mut Vec::new(), &mut columns);
+        (p, DMatrix::from_fn(3, self.dof(), |r, k| columns[k][r]))
+    }
+
+    /// The fingertip centre, with the Jacobian's columns written into `columns` (one per
+    /// actuated joint) and `frames` as scratch (no allocation once it has the room).
+    fn jacobian_into(
+        &self,
+        q: &[f64],
+        frames: &mut Vec<Isometry3<f64>>,
+        columns: &mut [Vec3],
+    ) -> Vec3 {
+        let p = self.frames_into(q, frames).translation.vector;
+        columns.fill(Vec3::zeros());
+        for (j, f) in self.joints.iter().zip(frames.iter()) {
             let axis = f.rotation * j.axis;
             let column = match j.motion {
                 Motion::Revolute => axis.cross(&(p - f.translation.vector)),
@@ -189,11 +207,9 @@ impl Chain {
                 Drive::Actuated(k) => (k, 1.0),
                 Drive::Mimic { of, multiplier, .. } => (of, multiplier),
             };
-            for r in 0..3 {
-                jac[(r, k)] += scale * column[r];
-            }
+            columns[k] += scale * column;
         }
-        (p, jac)
+        p
     }
 
     /// The manipulability index w = √det(J Jᵀ) (m³ for revolute joints): zero at a singular
@@ -243,13 +259,14 @@ impl Chain {
     pub fn inverse(&self, target: &Vec3, start: &DVector<f64>, opts: &IkOptions) -> IkSolution {
         let mut rng = SplitMix64::new(0x1c0f_fee5);
         let mut best: Option<IkSolution> = None;
+        let mut buffers = Buffers::new(self);
         for attempt in 0..=opts.restarts {
             let q0 = match attempt {
                 0 => self.clamp(start),
                 1 => self.mid_range(),
                 _ => self.random_configuration(&mut rng),
             };
-            let s = self.descend(target, q0, opts);
+            let s = self.descend(target, q0, opts, &mut buffers);
             let better = best.as_ref().is_none_or(|b| s.residual < b.residual);
             if better {
                 let done = s.reached;
@@ -262,10 +279,32 @@ impl Chain {
         best.expect("at least one attempt")
     }
 
-    fn descend(&self, target: &Vec3, mut q: DVector<f64>, opts: &IkOptions) -> IkSolution {
+    /// One descent from `q` (see `inverse`), on buffers made once for it: an iteration
+    /// allocates nothing (`BoxQp`), where with nalgebra's dynamic matrices it made some twenty
+    /// allocations (15% of the planner's climbs' time).
+    fn descend(
+        &self,
+        target: &Vec3,
+        mut q: DVector<f64>,
+        opts: &IkOptions,
+        buffers: &mut Buffers,
+    ) -> IkSolution {
+        let n = self.dof();
+        let Buffers {
+            frames,
+            jac,
+            jac_next,
+            h,
+            g,
+            lo,
+            hi,
+            dq,
+            qp,
+        } = buffers;
+        let mut next = q.clone();
         let mut boost = 1.0;
         // the fingertip and Jacobian at q, kept from the step that reached q
-        let (mut p, mut jac) = self.jacobian(&q);
+        let mut p = self.jacobian_into(q.as_slice(), frames, jac);
         // iterations in a row that gained less than a hundredth of the tolerance
         let mut stalled = 0;
         for it in 0..opts.max_iterations {
@@ -282,16 +321,22 @@ impl Chain {
             // damping fades as the target nears (λ ∝ the residual below 1 cm), so that the
             // last iterations converge like Gauss–Newton; it grows again after a failed step
             let lambda = boost * opts.damping * (residual / 0.01).min(1.0);
-            // the damped step within the joint limits and the trust region
+            // the damped step (Jᵀ J + λ² I) Δq = Jᵀ e within the joint limits and the trust
+            // region
             let m = opts.max_step;
-            let lo = DVector::from_fn(self.dof(), |c, _| (self.actuated[c].lower - q[c]).max(-m));
-            let hi = DVector::from_fn(self.dof(), |c, _| (self.actuated[c].upper - q[c]).min(m));
-            let h = jac.transpose() * &jac
-                + DMatrix::identity(self.dof(), self.dof()) * lambda * lambda;
-            let g = jac.transpose() * DVector::from_column_slice(e.as_slice());
-            let dq = box_qp(&h, &g, &lo, &hi);
-            let next = self.clamp(&(&q + dq));
-            let (p_next, jac_next) = self.jacobian(&next);
+            for (c, joint) in self.actuated.iter().enumerate() {
+                lo[c] = (joint.lower - q[c]).max(-m);
+                hi[c] = (joint.upper - q[c]).min(m);
+                g[c] = jac[c].dot(&e);
+                for k in 0..n {
+                    h[c * n + k] = jac[c].dot(&jac[k]) + if c == k { lambda * lambda } else { 0.0 };
+                }
+            }
+            qp.solve(h, g, lo, hi, dq);
+            for (c, joint) in self.actuated.iter().enumerate() {
+                next[c] = (q[c] + dq[c]).clamp(joint.lower, joint.upper);
+            }
+            let p_next = self.jacobian_into(next.as_slice(), frames, jac_next);
             let gain = residual - (target - p_next).norm();
             stalled = if gain < 0.01 * opts.tolerance {
                 stalled + 1
@@ -299,7 +344,9 @@ impl Chain {
                 0
             };
             if gain > 0.0 {
-                (q, p, jac) = (next, p_next, jac_next);
+                std::mem::swap(&mut q, &mut next);
+                std::mem::swap(jac, jac_next);
+                p = p_next;
                 boost = 1.0;
             } else if boost < 1e6 {
                 boost *= 10.0;
@@ -317,67 +364,34 @@ impl Chain {
     }
 }
 
-/// The minimiser of ½ xᵀ H x − gᵀ x over the box lo ≤ x ≤ hi (H positive definite, lo ≤ 0 ≤
-/// hi), by a primal active-set method (as Lawson and Hanson's, for the few variables of a
-/// finger): solve with the bound variables fixed, step back to the box where the solution
-/// leaves it and fix the variable that left, release a fixed variable whose multiplier has the
-/// wrong sign; exact after finitely many changes.
-fn box_qp(
-    h: &DMatrix<f64>,
-    g: &DVector<f64>,
-    lo: &DVector<f64>,
-    hi: &DVector<f64>,
-) -> DVector<f64> {
-    let n = g.len();
-    let mut x = DVector::zeros(n);
-    let mut fixed = vec![false; n];
-    for _ in 0..4 * n + 4 {
-        let free: Vec<usize> = (0..n).filter(|&c| !fixed[c]).collect();
-        let mut candidate = x.clone();
-        if !free.is_empty() {
-            let hf = DMatrix::from_fn(free.len(), free.len(), |r, c| h[(free[r], free[c])]);
-            let rhs = DVector::from_fn(free.len(), |r, _| {
-                g[free[r]]
-                    - (0..n)
-                        .filter(|&c| fixed[c])
-                        .map(|c| h[(free[r], c)] * x[c])
-                        .sum::<f64>()
-            });
-            let Some(sol) = hf.cholesky().map(|ch| ch.solve(&rhs)) else {
-                return x;
-            };
-            for (k, &c) in free.iter().enumerate() {
-                candidate[c] = sol[k];
-            }
-        }
-        // how far toward the candidate the box allows
-        let mut alpha = 1.0;
-        let mut blocking = None;
-        for &c in &free {
-            let d = candidate[c] - x[c];
-            let room = if d > 0.0 { hi[c] - x[c] } else { lo[c] - x[c] };
-            if d != 0.0 && room / d < alpha {
-                alpha = (room / d).max(0.0);
-                blocking = Some(c);
-            }
-        }
-        x += (&candidate - &x) * alpha;
-        if let Some(c) = blocking {
-            x[c] = if candidate[c] > x[c] { hi[c] } else { lo[c] };
-            fixed[c] = true;
-            continue;
-        }
-        // optimal on the free variables: release a bound one whose multiplier points inward
-        let w = g - h * &x;
-        let release = (0..n)
-            .filter(|&c| fixed[c])
-            .map(|c| (c, if x[c] >= hi[c] { -w[c] } else { w[c] }))
-            .filter(|&(_, m)| m > 1e-15)
-            .max_by(|a, b| a.1.total_cmp(&b.1));
-        match release {
-            Some((c, _)) => fixed[c] = false,
-            None => return x,
+/// The buffers of `Chain::descend`, made once per `Chain::inverse` for all its starts.
+struct Buffers {
+    frames: Vec<Isometry3<f64>>,
+    /// The Jacobian's columns at the iterate and at the trial step.
+    jac: Vec<Vec3>,
+    jac_next: Vec<Vec3>,
+    /// The step's system (n × n, row-major), right-hand side, box and solution.
+    h: Vec<f64>,
+    g: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    dq: Vec<f64>,
+    qp: BoxQp,
+}
+
+impl Buffers {
+    fn new(chain: &Chain) -> Self {
+        let n = chain.dof();
+        Self {
+            frames: Vec::with_capacity(chain.joints.len()),
+            jac: vec![Vec3::zeros(); n],
+            jac_next: vec![Vec3::zeros(); n],
+            h: vec![0.0; n * n],
+            g: vec![0.0; n],
+            lo: vec![0.0; n],
+            hi: vec![0.0; n],
+            dq: vec![0.0; n],
+            qp: BoxQp::new(n),
         }
     }
-    x
 }

@@ -12,6 +12,7 @@
 //! centre reaches from the palm axis out to 11.8 cm.
 
 mod barrier;
+mod box_qp;
 mod chain;
 mod closing;
 mod collision;

@@ -53,6 +53,20 @@ impl GraspPlane {
     /// the plane through them).
     pub fn fit(points: &[Vec3], up: &Vec3) -> Self {
         let centroid = points.iter().sum::<Vec3>() / points.len() as f64;
+        // three points not in a line: the normal of their triangle, without an eigensolve (the
+        // climbs' candidate filter fits a plane to every candidate)
+        if let [a, b, c] = points {
+            let cross = (b - a).cross(&(c - a));
+            if cross.norm() > 1e-9 * (b - a).norm() * (c - a).norm() {
+                let normal = cross.normalize();
+                let normal = if normal.dot(up) < 0.0 {
+                    -normal
+                } else {
+                    normal
+                };
+                return Self { centroid, normal };
+            }
+        }
         let mut scatter = Matrix3::zeros();
         for p in points {
             let d = p - centroid;
@@ -196,6 +210,30 @@ mod tests {
             &Gains::default(),
             1.0,
         )
+    }
+
+    #[test]
+    fn three_points_fit_the_plane_the_least_squares_fit_finds() {
+        // the triangle's normal against the eigensolve of the scatter (four points, one of them
+        // a copy, take the least-squares path with the same plane)
+        let mut rng = crate::rng::SplitMix64::new(9);
+        let mut point = || Vec3::from_fn(|_, _| rng.next_f64() * 0.1 - 0.05);
+        for _ in 0..200 {
+            let p = [point(), point(), point()];
+            let up = point();
+            let fast = GraspPlane::fit(&p, &up);
+            let full = GraspPlane::fit(&[p[0], p[1], p[2], p[0]], &up);
+            assert!(
+                (fast.normal - full.normal).norm() < 1e-9,
+                "{fast:?} {full:?}"
+            );
+            assert!(fast.normal.dot(&up) >= 0.0 && (fast.normal.norm() - 1.0).abs() < 1e-12);
+            assert!(fast.residual(&p) < 1e-15);
+        }
+        // in a line: the eigensolve's answer, some plane containing them
+        let line = [Vec3::zeros(), Vec3::x(), Vec3::x() * 2.0];
+        let plane = GraspPlane::fit(&line, &Vec3::z());
+        assert!(plane.residual(&line) < 1e-12 && plane.normal.x.abs() < 1e-9);
     }
 
     #[test]

@@ -194,6 +194,11 @@ pub struct Planner<'h> {
     palm_held: Option<Vec3>,
     /// Queries on the surface at rest, built on the first step there.
     rest: Option<std::sync::Arc<surface::SurfaceQuery>>,
+    /// Per contact, its last standoff on the surface at rest off the grid points (a refined
+    /// or via point): the position and normal (m) and the standoff (m). The ascent's trials
+    /// move one contact and leave the others, whose standoffs cost a third of the trials'
+    /// distance queries before.
+    off_grid: Vec<Option<(Vec3, Vec3, f64)>>,
 }
 
 impl<'h> Planner<'h> {
@@ -243,6 +248,7 @@ impl<'h> Planner<'h> {
             pinned: Vec::new(),
             palm_held: None,
             rest: None,
+            off_grid: vec![None; preshape.contacts.len()],
         }
     }
 
@@ -312,17 +318,25 @@ impl<'h> Planner<'h> {
             LengthUnit::ObjectSize => rho,
         };
         let delta = self.params.safety_distance;
+        let off_grid = &mut self.off_grid;
         let standoffs: Vec<f64> = match &self.rest {
             Some(q) if q.step() == snap.step => contacts
                 .iter()
                 .zip(&normals)
                 .zip(&self.points)
-                .map(|((p, v), &k)| {
+                .zip(off_grid.iter_mut())
+                .map(|(((p, v), &k), kept)| {
                     // at a grid point (not a refined or via point), the point's own
                     if snap.positions[k] == *p && snap.normals[k] == *v {
-                        q.standoff_at(k, delta)
-                    } else {
-                        q.standoff(p, v, delta)
+                        return q.standoff_at(k, delta);
+                    }
+                    match *kept {
+                        Some((at, normal, standoff)) if at == *p && normal == *v => standoff,
+                        _ => {
+                            let standoff = q.standoff(p, v, delta);
+                            *kept = Some((*p, *v, standoff));
+                            standoff
+                        }
                     }
                 })
                 .collect(),
