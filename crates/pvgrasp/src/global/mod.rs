@@ -16,7 +16,8 @@
 //!    `hand::fingertips_apart`, then [`hand_fits`]) and measured exactly, until the next bound
 //!    is no better than the 8th best found — the optimum over the subsets.
 //! 4. `random_grasps` random feasible grasps over all the grid points (so the result is never
-//!    worse than the best of them), then the 32 best grasps met refined: one contact at a time
+//!    worse than the best of them), then the 32 best grasps met, and the 32 best of those each
+//!    more than 1 cm (d_M) from every better one of them, refined: one contact at a time
 //!    moved to a point of its grid ring (up to `refine_rings` rings out when no nearer move
 //!    improves, as the local ascent; first two contacts at once, each within
 //!    `refine_pair_ring` rings, while the ring is within it) while the measure improves and
@@ -25,7 +26,10 @@
 //!    batch at a time, each hull given up once it is below the best (`epsilon_above`), until
 //!    the next bound is below the best the hand fits: the same step as measuring all.
 //!    Refining 32 grasps rather than 8 raised the bottle's global Q2 (k_cm = 0) from 0.5277 to
-//!    0.5470, above the local climb's 0.5371 (it had been below it).
+//!    0.5470, above the local climb's 0.5371 (it had been below it). The seeds apart raised
+//!    the teddy's k_cm = 1 Q1 optimum from 0.6199 to 0.6641, where eight turned starts of the
+//!    local climb had reached 0.6777, 9% above the search; seeds apart alone, instead of the
+//!    best, lowered two other rows of the teddy and the bottle.
 //!
 //! Every stage runs on all cores (rayon); the result does not depend on their number.
 
@@ -326,19 +330,50 @@ const REFINED: usize = 32;
 /// `WALKED`-th best grasp met.
 const WALKED: usize = 8;
 
-/// `top` with `more` merged in: the `REFINED` best, best first, no grasp twice.
-fn keep_best(top: &mut Vec<Scored>, more: Vec<Scored>) {
-    for s in more {
-        if !top.iter().any(|t| t.points == s.points) {
-            top.push(s);
-        }
-    }
+/// Seeds of the refinement closer than this to a better one (m, the largest distance from one
+/// of a grasp's contacts to the nearest of the other's: d_M) are left for farther ones.
+const SEED_SEPARATION: f64 = 0.01;
+
+/// `top` with `more` merged in, best first, no grasp twice.
+fn merge(top: &mut Vec<Scored>, more: Vec<Scored>) {
+    let known: std::collections::HashSet<Vec<usize>> =
+        top.iter().map(|t| t.points.clone()).collect();
+    let mut known = known;
+    top.extend(more.into_iter().filter(|s| known.insert(s.points.clone())));
     top.sort_by(|a, b| {
         b.value
             .total_cmp(&a.value)
             .then_with(|| a.points.cmp(&b.points))
     });
-    top.truncate(REFINED);
+}
+
+/// The seeds of the refinement from `met` (best first): the `REFINED` best grasps, and the
+/// `REFINED` best of those farther than `SEED_SEPARATION` from every better one of them.
+/// Grasps met near one another mostly climb to one optimum; the seeds apart climb to others
+/// (the teddy's k_cm = 1 Q1 optimum 0.6199 → 0.6641), the best ones keep what they found.
+fn seeds(input: &SearchInput, met: Vec<Scored>) -> Vec<Scored> {
+    let position = |k: usize| input.surface.positions[k];
+    let apart = |a: &Scored, b: &Scored| {
+        a.points.iter().any(|&i| {
+            b.points
+                .iter()
+                .all(|&j| (position(i) - position(j)).norm() > SEED_SEPARATION)
+        })
+    };
+    let mut spread: Vec<usize> = Vec::new();
+    for (i, s) in met.iter().enumerate() {
+        if spread.len() == REFINED {
+            break;
+        }
+        if spread.iter().all(|&c| apart(s, &met[c])) {
+            spread.push(i);
+        }
+    }
+    met.into_iter()
+        .enumerate()
+        .filter(|(i, _)| *i < REFINED || spread.contains(i))
+        .map(|(_, s)| s)
+        .collect()
 }
 
 /// The global search (see the module docs); `None` when no candidate grasp fits the hand.
@@ -373,13 +408,13 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
             .par_iter()
             .filter_map(|(_, points)| input.score(points, opts))
             .collect();
-        keep_best(&mut top, scored);
+        merge(&mut top, scored);
     }
     // random feasible grasps over every eligible point
     let random = random_feasible(input, opts, &eligible);
     let best_random = random.iter().map(|s| s.value).fold(0.0, f64::max);
-    keep_best(&mut top, random);
-    let refined: Vec<(Scored, usize)> = top
+    merge(&mut top, random);
+    let refined: Vec<(Scored, usize)> = seeds(input, top)
         .into_par_iter()
         .map(|s| refine(input, opts, s))
         .collect();
@@ -407,7 +442,8 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
          of {q} ({bound}) and walked by branch and bound with the exact {q} and the hand's reach \
          (fingertips apart at the contacts, IK within {tol} mm at δ_f, joint limits, no finger \
          collision; {measured} measured); plus {r} random feasible grasps over all {e} points; \
-         the {REFINED} best of all refined by moving one contact at a time to a grid point up to \
+         the {REFINED} best of all and the {REFINED} best {sep} mm apart (d_M) refined by moving \
+         one contact at a time to a grid point up to \
          {rings} rings out, or two at once within {pair_rings} ring(s), while {q} improves \
          ({moves} moves in all)",
         k = candidates.len(),
@@ -422,6 +458,7 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
         e = eligible.len(),
         pair_rings = opts.refine_pair_ring,
         rings = opts.refine_rings,
+        sep = SEED_SEPARATION * 1e3,
     );
     Some(GlobalResult {
         points: best.points,

@@ -170,3 +170,50 @@ fn subsets_and_farthest_points_are_what_they_say() {
     assert!(chosen[..2] == [0, 9] || chosen[..2] == [9, 0], "{chosen:?}");
     assert!(chosen[2] == 4 || chosen[2] == 5);
 }
+
+#[test]
+fn the_refinement_starts_from_the_best_grasps_and_from_grasps_apart() {
+    let (snap, c, rho, hand, pre) = setup(3);
+    let input = SearchInput::new(&snap, c, rho, &hand, &pre, TABLE);
+    let opts = GlobalOptions {
+        random_grasps: 300,
+        ..GlobalOptions::default()
+    };
+    let mut met = Vec::new();
+    merge(&mut met, random_feasible(&input, &opts, &input.eligible()));
+    assert!(met.len() > 2 * REFINED, "{} grasps met", met.len());
+    assert!(met.windows(2).all(|w| w[0].value >= w[1].value));
+    // d_M between two grasps (m), from its definition
+    let d_m = |a: &Scored, b: &Scored| {
+        a.points
+            .iter()
+            .map(|&i| {
+                b.points
+                    .iter()
+                    .map(|&j| (snap.positions[i] - snap.positions[j]).norm())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max)
+    };
+    // the greedy spread: the best grasps each farther than the separation from those before
+    let mut spread: Vec<usize> = Vec::new();
+    for (i, m) in met.iter().enumerate() {
+        if spread.len() < REFINED && spread.iter().all(|&j| d_m(m, &met[j]) > SEED_SEPARATION) {
+            spread.push(i);
+        }
+    }
+    let expected: Vec<&Vec<usize>> = (0..met.len())
+        .filter(|i| *i < REFINED || spread.contains(i))
+        .map(|i| &met[i].points)
+        .collect();
+    let chosen = seeds(&input, met.clone());
+    let chosen: Vec<&Vec<usize>> = chosen.iter().map(|s| &s.points).collect();
+    assert_eq!(chosen, expected);
+    // more seeds than the best alone, some of them beyond the best REFINED
+    assert!(
+        chosen.len() > REFINED && chosen.len() <= 2 * REFINED,
+        "{}",
+        chosen.len()
+    );
+    assert!(spread.iter().any(|&i| i >= REFINED));
+}
