@@ -102,7 +102,8 @@
 //! (`quality::Cuts`; on the teddy's k_cm = 0 Q3 climbs, 1,007 of the 1,328 hulls that showed
 //! a candidate no better); a candidate's bound is given up at the first facet that shows it no
 //! better (`ContactSupport::bound_above`, the facets nearest the origin first): with these and
-//! the IK's stall stop (`IkOptions::stall`), 18 ms.
+//! the IK's stall stop (`IkOptions::stall`), 18 ms; with the IK on buffers (`hand::box_qp`),
+//! 17 ms.
 //!
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
