@@ -1,3 +1,4 @@
+use super::refine::{best_fitting, refinement_trials};
 use super::*;
 use crate::hand::preshape_hand;
 use crate::membrane::{Membrane, MembraneParams};

@@ -279,7 +279,7 @@ impl Chain {
         best.expect("at least one attempt")
     }
 
-    /// One descent from `q` (see `inverse`), on buffers made once for it: an iteration
+    /// One descent from `q` (see `inverse`), on `buffers` (made once per `inverse`): an iteration
     /// allocates nothing (`BoxQp`), where with nalgebra's dynamic matrices it made some twenty
     /// allocations (15% of the planner's climbs' time).
     fn descend(
