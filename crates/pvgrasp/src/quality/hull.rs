@@ -114,14 +114,14 @@ pub fn convex_hull_above<const D: usize>(
     }
     // facets to look at for outside points: the simplex's, then each step's new ones
     let mut pending: Vec<usize> = (0..facets.len()).collect();
-    let mut stamps = Vec::new();
+    let mut scratch = Scratch::default();
     while let Some(f) = pending.pop() {
         if !facets[f].alive || facets[f].outside.is_empty() {
             continue;
         }
         let apex = farthest(points, &facets[f]);
         let first_new = facets.len();
-        add_point(points, &mut facets, f, apex, &interior, eps, &mut stamps);
+        add_point(points, &mut facets, f, apex, &interior, eps, &mut scratch);
         if let Some(low) = facets[first_new..].iter().find(|w| final_low(w)) {
             return Ok(Above::Below(low.facet.clone()));
         }
@@ -347,6 +347,30 @@ fn assign<const D: usize>(
     }
 }
 
+/// The buffers of `add_point`, kept from one point to the next (a hull adds tens of points).
+struct Scratch<const D: usize> {
+    /// Per facet, whether the point being added sees it (set once and left: a visible facet
+    /// dies).
+    visible_mark: Vec<bool>,
+    visible: Vec<usize>,
+    horizon: Vec<(usize, usize)>,
+    /// Ridges of the new facets through the apex not yet paired: ridge -> (facet, slot).
+    open: HashMap<RidgeKey<D>, (usize, usize), RidgeHash>,
+    orphans: Vec<usize>,
+}
+
+impl<const D: usize> Default for Scratch<D> {
+    fn default() -> Self {
+        Self {
+            visible_mark: Vec::new(),
+            visible: Vec::new(),
+            horizon: Vec::new(),
+            open: HashMap::default(),
+            orphans: Vec::new(),
+        }
+    }
+}
+
 /// Adds `apex` (outside facet `start`) to the hull: the facets it sees go, the cone from it over
 /// their horizon comes in, and their outside points go to the new facets.
 fn add_point<const D: usize>(
@@ -356,15 +380,23 @@ fn add_point<const D: usize>(
     apex: usize,
     interior: &[f64; D],
     eps: f64,
-    visible_mark: &mut Vec<bool>,
+    scratch: &mut Scratch<D>,
 ) {
     let p = points[apex];
+    let Scratch {
+        visible_mark,
+        visible,
+        horizon,
+        open,
+        orphans,
+    } = scratch;
     // the visible facets (connected, from `start`), and the horizon: the ridges (visible facet,
     // slot) whose neighbour is not visible
     visible_mark.resize(facets.len(), false);
-    let mut visible = vec![start];
+    visible.clear();
+    visible.push(start);
     visible_mark[start] = true;
-    let mut horizon = Vec::new();
+    horizon.clear();
     let mut k = 0;
     while k < visible.len() {
         let f = visible[k];
@@ -384,9 +416,10 @@ fn add_point<const D: usize>(
     }
     // (the visible facets die below and are never looked at again: their marks can stay)
     let first_new = facets.len();
-    // ridges of the new facets through the apex not yet paired: sorted vertices -> (facet, slot)
-    let mut open: HashMap<RidgeKey<D>, (usize, usize), RidgeHash> = HashMap::default();
-    for &(f, s) in &horizon {
+    // (every ridge through the apex pairs two new facets, so the map is left empty, unless
+    // rounding broke the horizon)
+    open.clear();
+    for &(f, s) in horizon.iter() {
         let behind = facets[f].neighbours[s];
         let mut vertices = facets[f].facet.vertices;
         vertices[s] = apex;
@@ -416,13 +449,13 @@ fn add_point<const D: usize>(
             alive: true,
         });
     }
-    let mut orphans = Vec::new();
-    for &f in &visible {
+    orphans.clear();
+    for &f in visible.iter() {
         facets[f].alive = false;
         orphans.append(&mut facets[f].outside);
     }
     orphans.retain(|&i| i != apex);
-    assign(points, facets, first_new, &orphans, eps);
+    assign(points, facets, first_new, orphans, eps);
 }
 
 #[cfg(test)]
