@@ -319,6 +319,7 @@ impl<'h> Planner<'h> {
         };
         let delta = self.params.safety_distance;
         let off_grid = &mut self.off_grid;
+        off_grid.resize(contacts.len(), None);
         let standoffs: Vec<f64> = match &self.rest {
             Some(q) if q.step() == snap.step => contacts
                 .iter()
