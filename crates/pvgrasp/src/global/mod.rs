@@ -331,16 +331,26 @@ const REFINED: usize = 32;
 /// `WALKED`-th best grasp met.
 const WALKED: usize = 8;
 
-/// `top` with `more` merged in, best first, no grasp twice.
-fn merge(top: &mut Vec<Scored>, more: Vec<Scored>) {
-    let mut known: std::collections::HashSet<Vec<usize>> =
-        top.iter().map(|t| t.points.clone()).collect();
-    top.extend(more.into_iter().filter(|s| known.insert(s.points.clone())));
-    top.sort_by(|a, b| {
-        b.value
-            .total_cmp(&a.value)
-            .then_with(|| a.points.cmp(&b.points))
-    });
+/// The grasps met so far, best first, no grasp twice.
+#[derive(Default)]
+struct Met {
+    grasps: Vec<Scored>,
+    /// The grid points of every grasp in `grasps`.
+    known: std::collections::HashSet<Vec<usize>>,
+}
+
+impl Met {
+    /// `more` merged in, those met before left out.
+    fn merge(&mut self, more: Vec<Scored>) {
+        let known = &mut self.known;
+        self.grasps
+            .extend(more.into_iter().filter(|s| known.insert(s.points.clone())));
+        self.grasps.sort_by(|a, b| {
+            b.value
+                .total_cmp(&a.value)
+                .then_with(|| a.points.cmp(&b.points))
+        });
+    }
 }
 
 /// The global search (see the module docs); `None` when no candidate grasp fits the hand.
@@ -362,12 +372,12 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
         .collect();
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.cmp(&b.1)));
     let subsets_count = ranked.len();
-    // the walk keeps the best REFINED grasps it meets (the refinement starts from each)
-    let mut top: Vec<Scored> = Vec::new();
+    // the walk keeps every grasp it meets (the refinement's seeds are chosen from them)
+    let mut met = Met::default();
     let mut measured = 0;
     let batch = 4 * rayon::current_num_threads().max(1);
     for chunk in ranked.chunks(batch) {
-        if top.len() >= WALKED && chunk[0].0 <= top[WALKED - 1].value {
+        if met.grasps.len() >= WALKED && chunk[0].0 <= met.grasps[WALKED - 1].value {
             break;
         }
         measured += chunk.len();
@@ -375,13 +385,13 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
             .par_iter()
             .filter_map(|(_, points)| input.score(points, opts))
             .collect();
-        merge(&mut top, scored);
+        met.merge(scored);
     }
     // random feasible grasps over every eligible point
     let random = random_feasible(input, opts, &eligible);
     let best_random = random.iter().map(|s| s.value).fold(0.0, f64::max);
-    merge(&mut top, random);
-    let refined: Vec<(Scored, usize)> = seeds(input, top)
+    met.merge(random);
+    let refined: Vec<(Scored, usize)> = seeds(input, met.grasps)
         .into_par_iter()
         .map(|s| refine(input, opts, s))
         .collect();

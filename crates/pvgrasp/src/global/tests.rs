@@ -180,8 +180,9 @@ fn the_refinement_starts_from_the_best_grasps_and_from_grasps_apart() {
         random_grasps: 300,
         ..GlobalOptions::default()
     };
-    let mut met = Vec::new();
-    merge(&mut met, random_feasible(&input, &opts, &input.eligible()));
+    let mut merged = Met::default();
+    merged.merge(random_feasible(&input, &opts, &input.eligible()));
+    let met = merged.grasps;
     assert!(met.len() > 2 * REFINED, "{} grasps met", met.len());
     assert!(met.windows(2).all(|w| w[0].value >= w[1].value));
     // d_M between two grasps (m), from its definition
