@@ -9,7 +9,7 @@
 //! computed on first use, so that a reconstruction that only asks "inside?" never pays for it.
 
 use crate::camera::Camera;
-use crate::silhouette::{extent, signed_distance_field, PixelBox, Silhouette};
+use crate::silhouette::{crop_window, extent, signed_distance_field, PixelBox, Silhouette};
 use crate::Vec3;
 use image::GrayImage;
 use nalgebra::Point2;
@@ -60,7 +60,7 @@ impl HullView {
             (b.umax + FIELD_MARGIN + 1).min(w),
             (b.vmax + FIELD_MARGIN + 1).min(h),
         );
-        let crop = image::imageops::crop_imm(mask, u0, v0, u1 - u0, v1 - v0).to_image();
+        let crop = crop_window(mask, u0, v0, u1 - u0, v1 - v0);
         let window = (
             u0 as usize,
             v0 as usize,

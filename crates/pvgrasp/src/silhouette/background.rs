@@ -318,7 +318,7 @@ pub(super) fn distance_image(image: &RgbImage, border: &BorderModel, shadow_min:
         // widen by 2 px, within the region's bounding box grown by as much
         let (u0, v0) = (u0.saturating_sub(2), v0.saturating_sub(2));
         let (u1, v1) = ((u1 + 3).min(w), (v1 + 3).min(h));
-        let crop = image::imageops::crop_imm(&region, u0, v0, u1 - u0, v1 - v0).to_image();
+        let crop = super::crop_window(&region, u0, v0, u1 - u0, v1 - v0);
         let wide =
             imageproc::morphology::dilate(&crop, imageproc::distance_transform::Norm::LInf, 2);
         for (x, y, r) in wide.enumerate_pixels() {

@@ -298,7 +298,7 @@ fn segment_with(
     let pad =
         2 * (opts.open_radius as u32 + opts.close_radius as u32 + opts.boundary_band as u32) + 6;
     let (u0, v0, u1, v1) = object_window(&binary, pad).ok_or(SilhouetteError::Empty)?;
-    let mut crop = image::imageops::crop_imm(&binary, u0, v0, u1 - u0, v1 - v0).to_image();
+    let mut crop = crop_window(&binary, u0, v0, u1 - u0, v1 - v0);
     if opts.open_radius > 0 {
         imageproc::morphology::open_mut(&mut crop, Norm::LInf, opts.open_radius);
     }
@@ -350,10 +350,44 @@ pub fn iou(a: &GrayImage, b: &GrayImage) -> f64 {
     }
 }
 
+/// The `w` × `h` window of `mask` from column `u0`, row `v0` (inside the mask), copied a row at
+/// a time: `image`'s `crop_imm(..).to_image()` copies pixel by pixel, which was most of the
+/// visual hull's construction (5 of its 5.5 ms for the teddy's 13 views of 1280x960).
+pub(crate) fn crop_window(mask: &GrayImage, u0: u32, v0: u32, w: u32, h: u32) -> GrayImage {
+    let stride = mask.width() as usize;
+    let (u0, v0, w, h) = (u0 as usize, v0 as usize, w as usize, h as usize);
+    let raw = mask.as_raw();
+    let mut pixels = Vec::with_capacity(w * h);
+    for row in v0..v0 + h {
+        pixels.extend_from_slice(&raw[row * stride + u0..row * stride + u0 + w]);
+    }
+    GrayImage::from_raw(w as u32, h as u32, pixels).expect("a window of the mask fits in it")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::camera::{Camera, Intrinsics};
+
+    proptest::proptest! {
+        #[test]
+        fn a_window_copied_by_rows_is_image_s_crop(
+            (w, h) in (1u32..40, 1u32..40),
+            corner in (0.0..1.0f64, 0.0..1.0f64),
+            size in (0.0..1.0f64, 0.0..1.0f64),
+            seed in 0u64..1000,
+        ) {
+            let mask = GrayImage::from_fn(w, h, |x, y| {
+                Luma([((x as u64 * 31 + y as u64 * 17 + seed * 7) % 251) as u8])
+            });
+            let u0 = ((corner.0 * w as f64) as u32).min(w - 1);
+            let v0 = ((corner.1 * h as f64) as u32).min(h - 1);
+            let cw = 1 + ((size.0 * (w - u0) as f64) as u32).min(w - u0 - 1);
+            let ch = 1 + ((size.1 * (h - v0) as f64) as u32).min(h - v0 - 1);
+            let expected = image::imageops::crop_imm(&mask, u0, v0, cw, ch).to_image();
+            proptest::prop_assert_eq!(crop_window(&mask, u0, v0, cw, ch), expected);
+        }
+    }
 
     #[test]
     fn a_ring_has_one_hole_a_disc_and_a_notched_disc_none() {
