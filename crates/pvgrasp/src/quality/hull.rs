@@ -232,6 +232,47 @@ fn oriented<const D: usize>(
     }
 }
 
+/// The hyperplane through `vertices` — the ridge that visible facet `seen` shares with the
+/// facet `behind`, and the apex `p` — by turning `seen`'s about that ridge: the normal lies in
+/// the plane of the two facets' normals (both orthogonal to the ridge), at h_f n_g − h_g n_f
+/// for the apex's heights h_f above `seen` and h_g above `behind` (quickhull's rotation about
+/// the horizon, O(D) where the null vector is O(D³): that was half of a Q3 hull's time). Where
+/// the two normals nearly cancel, or the plane misses a vertex by more than `1e-2 eps`, the
+/// null vector of the edges is solved instead (`oriented`), so that no facet strays from its
+/// vertices by more than that, however many turns it descends from.
+fn rotated<const D: usize>(
+    points: &[[f64; D]],
+    vertices: [usize; D],
+    (seen, behind): (&Facet<D>, &Facet<D>),
+    p: &[f64; D],
+    interior: &[f64; D],
+    eps: f64,
+) -> Facet<D> {
+    let (hf, hg) = (height(seen, p), height(behind, p));
+    let n: [f64; D] = std::array::from_fn(|k| hf * behind.normal[k] - hg * seen.normal[k]);
+    let norm = dot(&n, &n).sqrt();
+    if norm > 1e-6 * (hf.abs() + hg.abs()) {
+        let mut normal = n.map(|v| v / norm);
+        let mut offset = dot(&normal, p);
+        let tolerance = 1e-2 * eps;
+        if vertices
+            .iter()
+            .all(|&v| (dot(&normal, &points[v]) - offset).abs() <= tolerance)
+        {
+            if dot(&normal, interior) > offset {
+                normal = normal.map(|v| -v);
+                offset = -offset;
+            }
+            return Facet {
+                vertices,
+                normal,
+                offset,
+            };
+        }
+    }
+    oriented(points, vertices, interior)
+}
+
 /// A unit vector orthogonal to the first D − 1 rows of `m`, by Gauss–Jordan elimination with
 /// partial pivoting, column by column: a column whose best pivot is below 1e-12 of the largest
 /// entry has none, and the first column without a pivot is the free variable.
@@ -442,8 +483,16 @@ fn add_point<const D: usize>(
                 }
             }
         }
+        let facet = rotated(
+            points,
+            vertices,
+            (&facets[f].facet, &facets[behind].facet),
+            &p,
+            interior,
+            eps,
+        );
         facets.push(Working {
-            facet: oriented(points, vertices, interior),
+            facet,
             neighbours,
             outside: Vec::new(),
             alive: true,
@@ -517,6 +566,53 @@ mod tests {
                 }
             }
             assert!(ridges.values().all(|&c| c == 2));
+        }
+    }
+
+    /// Every facet, though turned from its predecessors about their ridges (`rotated`), is the
+    /// hyperplane through its D vertices that the null vector of its edges gives (`oriented`).
+    #[test]
+    fn a_facet_turned_about_a_ridge_is_the_plane_through_its_vertices() {
+        let mut rng = SplitMix64::new(5);
+        for n in [8, 16, 32] {
+            let points: Vec<[f64; 6]> = (0..n)
+                .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0))
+                .collect();
+            let centre: [f64; 6] =
+                std::array::from_fn(|k| points.iter().map(|p| p[k]).sum::<f64>() / n as f64);
+            for f in convex_hull(&points).unwrap() {
+                let solved = oriented(&points, f.vertices, &centre);
+                let apart = (0..6)
+                    .map(|k| (f.normal[k] - solved.normal[k]).abs())
+                    .fold((f.offset - solved.offset).abs(), f64::max);
+                assert!(apart < 1e-10, "{f:?} against {solved:?}");
+            }
+        }
+    }
+
+    /// Where the two facets' normals cancel, or their turn misses a vertex, the facet is solved
+    /// from its vertices instead.
+    #[test]
+    fn a_turn_that_cancels_or_misses_a_vertex_falls_back_to_the_null_vector() {
+        let points = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+        let interior = [0.0, 1.0, 0.0];
+        let plane = |normal: [f64; 3]| Facet {
+            vertices: [0, 1, 2],
+            normal,
+            offset: 0.0,
+        };
+        let solved = oriented(&points, [0, 1, 2], &interior);
+        assert_eq!(solved.normal.map(|v| v + 0.0), [0.0, -1.0, 0.0]);
+        let p = points[2];
+        // opposite normals, the apex as far above one as below the other: no turn
+        let cancelling = (&plane([0.0, 0.0, 1.0]), &plane([0.0, 0.0, -1.0]));
+        // a turn to the plane x = 0, which misses vertex 1
+        let missing = (&plane([0.0, 0.0, 1.0]), &plane([1.0, 0.0, 0.0]));
+        for pair in [cancelling, missing] {
+            assert_eq!(
+                rotated(&points, [0, 1, 2], pair, &p, &interior, 1e-11),
+                solved
+            );
         }
     }
 
