@@ -50,6 +50,12 @@ impl ContactSupport {
                 .filter(|(c, _)| !moved.iter().any(|(i, _)| i == c))
                 .map(|(_, &m)| m)
                 .fold(f64::NEG_INFINITY, f64::max);
+            // the support here is at least the kept contacts': when that is no lower than
+            // the least so far (and above the floor) this direction changes nothing, and the
+            // moved contacts' wrenches need not be measured against it
+            if kept >= least && kept > floor {
+                continue;
+            }
             let h = moved
                 .iter()
                 .flat_map(|(_, w)| w.iter())
