@@ -241,11 +241,24 @@ struct Candidate {
     exact: bool,
 }
 
-/// The order candidates are taken in: by value, a bound before an exact value equal to it
-/// (it might be better), then the lower (contact, point) moves.
+/// A value as the ascent ranks it: its lowest 16 mantissa bits cleared (equal to about 1e-11
+/// relative; monotone). Where a contact moves without changing the hull's nearest facet, Q3
+/// has plateaus, whose candidates' values differ only by rounding; ranked by their last bits,
+/// the climb would follow the hull's roundings (another hull code, another CPU: another
+/// grasp), where ranked so they tie and the lower moves come first.
+pub(super) fn ranked(value: f64) -> f64 {
+    if value.is_finite() {
+        f64::from_bits(value.to_bits() & !0xffff)
+    } else {
+        value
+    }
+}
+
+/// The order candidates are taken in: by value (`ranked`), a bound before an exact value
+/// equal to it (it might be better), then the lower (contact, point) moves.
 fn rank(a: &Candidate, b: &Candidate) -> std::cmp::Ordering {
-    a.value
-        .total_cmp(&b.value)
+    ranked(a.value)
+        .total_cmp(&ranked(b.value))
         .then_with(|| b.exact.cmp(&a.exact))
         .then_with(|| b.moves.cmp(&a.moves))
 }

@@ -30,7 +30,7 @@
 //! 84% → 100%; the bottle's k_cm = 1 Q1 40% → 96%, k_cm = 0 Q2 16% → 91%. The local plan takes
 //! about twice as long (the teddy 35–63 → 60–142 ms on 2 cores).
 
-use super::ascent::TRAIL_SPACING;
+use super::ascent::{ranked, TRAIL_SPACING};
 use super::trail::Climb;
 use super::{fingertip_clears_table, Grasp, Planner};
 use crate::hand::{closing_palm, fingertip_centres};
@@ -150,11 +150,13 @@ impl Planner<'_> {
         });
         // the highest climb (the paper's grasp's, the first, kept whatever); of equal ones the
         // first
-        let Some((climb, best)) =
-            climbs
-                .into_iter()
-                .reduce(|a, b| if b.0.value > a.0.value { b } else { a })
-        else {
+        let Some((climb, best)) = climbs.into_iter().reduce(|a, b| {
+            if ranked(b.0.value) > ranked(a.0.value) {
+                b
+            } else {
+                a
+            }
+        }) else {
             return 0;
         };
         *self = best;
@@ -248,5 +250,32 @@ impl Planner<'_> {
             });
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ranked;
+    use crate::rng::SplitMix64;
+
+    /// `ranked` keeps the order of values, ties values a few roundings apart, and keeps apart
+    /// values a millionth apart.
+    #[test]
+    fn ranked_values_keep_their_order_and_tie_within_roundings() {
+        let mut rng = SplitMix64::new(3);
+        let mut tied = 0;
+        for _ in 0..10_000 {
+            let a = (rng.next_f64() - 0.3) * 10f64.powi((rng.next_f64() * 6.0) as i32 - 3);
+            let b = (rng.next_f64() - 0.3) * 10f64.powi((rng.next_f64() * 6.0) as i32 - 3);
+            if a < b {
+                assert!(ranked(a) <= ranked(b), "{a} {b}");
+            }
+            let near = a * (1.0 + 4.0 * f64::EPSILON);
+            tied += usize::from(ranked(near) == ranked(a));
+            assert_ne!(ranked(a * (1.0 + 1e-6)), ranked(a), "{a}");
+        }
+        // a tie is missed only where the two straddle a step of the ranking
+        assert!(tied > 9_990, "{tied} of 10000 tied");
+        assert_eq!(ranked(f64::NEG_INFINITY), f64::NEG_INFINITY);
     }
 }
