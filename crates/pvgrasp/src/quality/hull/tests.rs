@@ -1,0 +1,149 @@
+//! Tests of the hull: closed, every point inside, every facet through its vertices, the
+//! floor's early exit, and the turned facets against the solved ones.
+
+use super::*;
+use crate::rng::SplitMix64;
+
+/// Every point on the inner side of every facet, and every facet through D of the points.
+fn check<const D: usize>(points: &[[f64; D]], facets: &[Facet<D>]) {
+    for f in facets {
+        for p in points {
+            assert!(
+                height(f, p) <= 1e-9,
+                "{f:?}: a point {} above",
+                height(f, p)
+            );
+        }
+        for &v in &f.vertices {
+            assert!(height(f, &points[v]).abs() <= 1e-9);
+        }
+    }
+}
+
+#[test]
+fn a_cube_has_twelve_triangles_and_its_centre_is_half_a_side_inside() {
+    let mut points: Vec<[f64; 3]> = (0..8)
+        .map(|k| [(k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64])
+        .collect();
+    points.push([0.5, 0.5, 0.5]);
+    points.push([0.5, 0.5, 1.0]); // on a face
+    let facets = convex_hull(&points).unwrap();
+    check(&points, &facets);
+    assert_eq!(facets.len(), 12);
+    let centre = [0.5; 3];
+    let inset = facets
+        .iter()
+        .map(|f| -height(f, &centre))
+        .fold(f64::INFINITY, f64::min);
+    assert!((inset - 0.5).abs() < 1e-12);
+}
+
+#[test]
+fn random_points_in_six_dimensions_are_all_inside_their_hull() {
+    let mut rng = SplitMix64::new(7);
+    for _ in 0..20 {
+        let points: Vec<[f64; 6]> = (0..30)
+            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0))
+            .collect();
+        let facets = convex_hull(&points).unwrap();
+        check(&points, &facets);
+        // a closed surface: every ridge shared by exactly two facets
+        let mut ridges: HashMap<Vec<usize>, usize> = HashMap::new();
+        for f in &facets {
+            for u in 0..6 {
+                let mut key: Vec<usize> =
+                    (0..6).filter(|&t| t != u).map(|t| f.vertices[t]).collect();
+                key.sort_unstable();
+                *ridges.entry(key).or_default() += 1;
+            }
+        }
+        assert!(ridges.values().all(|&c| c == 2));
+    }
+}
+
+/// Every facet, though turned from its predecessors about their ridges (`rotated`), is the
+/// hyperplane through its D vertices that the null vector of its edges gives (`oriented`).
+#[test]
+fn a_facet_turned_about_a_ridge_is_the_plane_through_its_vertices() {
+    let mut rng = SplitMix64::new(5);
+    for n in [8, 16, 32] {
+        let points: Vec<[f64; 6]> = (0..n)
+            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0))
+            .collect();
+        let centre: [f64; 6] =
+            std::array::from_fn(|k| points.iter().map(|p| p[k]).sum::<f64>() / n as f64);
+        for f in convex_hull(&points).unwrap() {
+            let solved = oriented(&points, f.vertices, &centre);
+            let apart = (0..6)
+                .map(|k| (f.normal[k] - solved.normal[k]).abs())
+                .fold((f.offset - solved.offset).abs(), f64::max);
+            assert!(apart < 1e-10, "{f:?} against {solved:?}");
+        }
+    }
+}
+
+/// Where the two facets' normals cancel, or their turn misses a vertex, the facet is solved
+/// from its vertices instead.
+#[test]
+fn a_turn_that_cancels_or_misses_a_vertex_falls_back_to_the_null_vector() {
+    let points = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+    let interior = [0.0, 1.0, 0.0];
+    let plane = |normal: [f64; 3]| Facet {
+        vertices: [0, 1, 2],
+        normal,
+        offset: 0.0,
+    };
+    let solved = oriented(&points, [0, 1, 2], &interior);
+    assert_eq!(solved.normal.map(|v| v + 0.0), [0.0, -1.0, 0.0]);
+    let p = points[2];
+    // opposite normals, the apex as far above one as below the other: no turn
+    let cancelling = (&plane([0.0, 0.0, 1.0]), &plane([0.0, 0.0, -1.0]));
+    // a turn to the plane x = 0, which misses vertex 1
+    let missing = (&plane([0.0, 0.0, 1.0]), &plane([1.0, 0.0, 0.0]));
+    for pair in [cancelling, missing] {
+        assert_eq!(
+            rotated(&points, [0, 1, 2], pair, &p, &interior, 1e-11),
+            solved
+        );
+    }
+}
+
+/// Given a floor, the hull is the same when its least offset is above it, and `None` when
+/// it is not.
+#[test]
+fn a_hull_with_a_floor_is_the_whole_hull_above_it_and_none_below() {
+    let mut rng = SplitMix64::new(11);
+    let mut given_up = 0;
+    for _ in 0..40 {
+        let points: Vec<[f64; 6]> = (0..24)
+            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 0.9))
+            .collect();
+        let whole = convex_hull(&points).unwrap();
+        let least = whole.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
+        for floor in [least - 1e-3, least + 1e-9, least + 0.1, f64::NEG_INFINITY] {
+            match convex_hull_above(&points, floor).unwrap() {
+                Above::Hull(facets) => {
+                    assert!(least > floor, "least offset {least}, floor {floor}");
+                    assert_eq!(facets, whole);
+                }
+                Above::Below(facet) => {
+                    assert!(least <= floor, "least offset {least}, floor {floor}");
+                    // a facet of the whole hull, at or below the floor
+                    assert!(facet.offset <= floor);
+                    assert!(whole.iter().any(|f| f.normal == facet.normal));
+                    given_up += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(given_up, 80);
+}
+
+#[test]
+fn flat_or_bad_points_are_told_apart() {
+    let flat: Vec<[f64; 3]> = (0..10).map(|k| [k as f64, (k * k) as f64, 0.0]).collect();
+    assert_eq!(convex_hull(&flat), Err(HullError::Flat { rank: 2 }));
+    let bad = vec![[0.0, f64::NAN, 0.0]];
+    assert_eq!(convex_hull(&bad), Err(HullError::NotFinite(0)));
+    assert_eq!(convex_hull::<3>(&[]), Err(HullError::Flat { rank: 0 }));
+}
