@@ -1,10 +1,12 @@
 //! Stage 4 of the global search (see the module documentation): the refinement of the best
 //! grasps met, and of the best of those apart from one another, over the membrane's grid.
 
+use super::compare::largest_nearest_distance;
 use super::{GlobalOptions, Measure, Scored, SearchInput, REFINED};
 use crate::planner::stage_moves;
 use crate::quality::hull::convex_hull;
 use crate::quality::{bound_directions, cone_wrenches};
+use crate::Vec3;
 use rayon::prelude::*;
 
 /// Seeds of the refinement closer than this to a better one (m, the largest distance from one
@@ -16,26 +18,27 @@ pub(super) const SEED_SEPARATION: f64 = 0.01;
 /// Grasps met near one another mostly climb to one optimum; the seeds apart climb to others
 /// (the teddy's k_cm = 1 Q1 optimum 0.6199 → 0.6641), the best ones keep what they found.
 pub(super) fn seeds(input: &SearchInput, met: Vec<Scored>) -> Vec<Scored> {
-    let position = |k: usize| input.surface.positions[k];
-    let apart = |a: &Scored, b: &Scored| {
-        a.points.iter().any(|&i| {
-            b.points
-                .iter()
-                .all(|&j| (position(i) - position(j)).norm() > SEED_SEPARATION)
-        })
-    };
-    let mut spread: Vec<usize> = Vec::new();
+    // each seed of the spread with its contacts (m)
+    let mut spread: Vec<(usize, Vec<Vec3>)> = Vec::new();
     for (i, s) in met.iter().enumerate() {
         if spread.len() == REFINED {
             break;
         }
-        if spread.iter().all(|&c| apart(s, &met[c])) {
-            spread.push(i);
+        let contacts: Vec<Vec3> = s
+            .points
+            .iter()
+            .map(|&k| input.surface.positions[k])
+            .collect();
+        if spread
+            .iter()
+            .all(|(_, c)| largest_nearest_distance(&contacts, c) > SEED_SEPARATION)
+        {
+            spread.push((i, contacts));
         }
     }
     met.into_iter()
         .enumerate()
-        .filter(|(i, _)| *i < REFINED || spread.contains(i))
+        .filter(|(i, _)| *i < REFINED || spread.iter().any(|(c, _)| c == i))
         .map(|(_, s)| s)
         .collect()
 }
