@@ -390,6 +390,8 @@ impl Planner<'_> {
         // how many rings out the candidates lie: 1, then (no move there improving) farther;
         // and whether two contacts move at once (after one alone, up to `pair_ring`)
         let (mut ring_out, mut pairs) = (1, false);
+        // the current grasp's supports (Q3 inside the hull), and after how many moves made
+        let (mut support, mut support_of): (Option<ContactSupport>, Option<usize>) = (None, None);
         while moves < ascent.max_moves {
             let tried = stage_moves(&snap.grid, &at, ring_out, pairs);
             // inside the hull, Q3's candidates are ranked by an upper bound of ε first and
@@ -403,23 +405,27 @@ impl Planner<'_> {
             // leaves the others' wrenches, so its least support over them is a close bound
             // (the support function's least over them, never below ε where the origin is inside
             // the hull, `quality::support_bound`; kept contact by contact, so that a trial's
-            // bound costs only its moved contacts' wrenches)
-            let support: Option<ContactSupport> = if bounded {
-                wrenches(&current.contacts, &current.normals).ok().map(|w| {
-                    // the facets nearest the origin first: along them most trials that do
-                    // not improve show it soonest (`ContactSupport::bound_above`)
-                    let directions = convex_hull(&w).ok().map_or_else(bound_directions, |mut f| {
-                        f.sort_by(|a, b| a.offset.total_cmp(&b.offset));
-                        f.iter().map(|f| f.normal).collect()
+            // bound costs only its moved contacts' wrenches); made once per grasp, the stages
+            // that widen the rings keeping it
+            if support_of != Some(moves) {
+                support = bounded
+                    .then(|| wrenches(&current.contacts, &current.normals).ok())
+                    .flatten()
+                    .map(|w| {
+                        // the facets nearest the origin first: along them most trials that do
+                        // not improve show it soonest (`ContactSupport::bound_above`)
+                        let directions =
+                            convex_hull(&w).ok().map_or_else(bound_directions, |mut f| {
+                                f.sort_by(|a, b| a.offset.total_cmp(&b.offset));
+                                f.iter().map(|f| f.normal).collect()
+                            });
+                        ContactSupport::new(&w, ascent.quality.cone_edges, directions)
                     });
-                    ContactSupport::new(&w, ascent.quality.cone_edges, directions)
-                })
-            } else {
-                None
-            };
+                support_of = Some(moves);
+            }
             // the bound of the trial `m` when it is above `least` (else −∞)
             let upper_bound = |m: &[(usize, usize)], least: f64| {
-                let Some(support) = &support else {
+                let Some(support) = support.as_ref() else {
                     return f64::NEG_INFINITY;
                 };
                 let moved: Option<Vec<(usize, Vec<[f64; 6]>)>> = m

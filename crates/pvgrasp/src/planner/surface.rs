@@ -91,6 +91,17 @@ impl SurfaceQuery {
             .abs()
     }
 
+    /// Whether `p` (m) is nearer the surface than `radius` (m), inside or out: `distance(p) <
+    /// radius`, by the closest-point search pruned at `radius` (the standoff's question; most
+    /// points asked lie about `radius` from the surface, where the pruned search looks at a
+    /// few boxes where the full one descends to the nearest triangle).
+    pub fn nearer_than(&self, p: &Vec3, radius: f64) -> bool {
+        let q = PVec::new(p.x, p.y, p.z);
+        self.mesh
+            .project_local_point_with_max_dist(q, false, radius)
+            .is_some_and(|proj| (q - proj.point).length() < radius)
+    }
+
     /// The offset t ≥ `delta` (m) along the unit normal `v` at the surface point `p` at which
     /// p + t v is `delta` from the whole surface: `delta` where the surface is smooth, more at
     /// a crease (there the point `delta` along the averaged normal comes nearer the faces
@@ -130,7 +141,7 @@ impl SurfaceQuery {
 
     /// `standoff`, or `None` when no offset up to 2 `delta` clears the surface.
     fn clear_standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> Option<f64> {
-        let short = |t: f64| self.distance(&(p + v * t)) < delta - 1e-4;
+        let short = |t: f64| self.nearer_than(&(p + v * t), delta - 1e-4);
         if !short(delta) {
             return Some(delta);
         }
