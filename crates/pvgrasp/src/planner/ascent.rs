@@ -104,7 +104,10 @@
 //! better (`ContactSupport::bound_above`, the facets nearest the origin first): with these and
 //! the IK's stall stop (`IkOptions::stall`), 18 ms; with the IK on buffers (`hand::box_qp`),
 //! 17 ms; with the hull's facets turned about their horizon ridges (`quality::hull`), 13.4 ms;
-//! with the bound skipping the directions the kept contacts already settle, 12.7 ms.
+//! with the bound skipping the directions the kept contacts already settle, 12.7 ms; with the
+//! current grasp's supports kept from one stage to the next until it moves (the stages that
+//! widen the rings made a hull each of the same grasp) and the standoffs' distance queries
+//! pruned at δ_f (`SurfaceQuery::nearer_than`), 10.5 ms.
 //!
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
