@@ -204,7 +204,7 @@ fn failing<'a>(runs: &'a [Run], what: &str, fails: impl Fn(&Run) -> bool) -> Vec
 /// Every genus-0 corpus object, captured at 640x480: three and four fingers. Every final
 /// contact on the final surface and reached within the joint limits (IK residual ≤ 1 mm), the
 /// closed hand on the contacts within 1 mm (in `check`); the approach δ_f ± 2 mm off the
-/// true surface on all but 5 runs; at least 90% of the trajectories without a joint stepping more than 0.25 rad
+/// true surface on all but 5 runs; at most 3 trajectories with a joint stepping more than 0.25 rad
 /// between two samples; the planner converged on every run (where the forces press a contact
 /// against its finger's reach or into a crease, the refinement pins it there) on all but one.
 #[test]
@@ -250,8 +250,10 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
         "trajectories keep every joint step within 0.25 rad",
         |r| r.2 > 0.25,
     );
+    // (10 of 100 before a closing that flips a finger's abduction went to joint space; now 2,
+    // both a little over the bar mid-approach)
     assert!(
-        jumps.len() * 10 <= runs.len(),
+        jumps.len() <= 3,
         "{} of {} trajectories change branch: {jumps:?}",
         jumps.len(),
         runs.len()

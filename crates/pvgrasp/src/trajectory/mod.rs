@@ -29,7 +29,9 @@
 //!   jump. `hold_offset = false` turns it off (the spline alone, as the paper).
 //! - The closing: the touch points go from where the approach ended (δ_f along the final
 //!   normals, or its point in the shell) to the contacts by the quintic blend (at rest at both
-//!   ends, so speed and acceleration stay continuous at the join).
+//!   ends, so speed and acceleration stay continuous at the join). A finger whose joints would
+//!   flip on that straight path (near its abduction axis) closes by the same blend in joint
+//!   space instead, where its fingertip stays out of the surface at rest (`closing.rs`).
 //! - Joints: every sample's fingertip centre (touch point + fingertip radius along v_i) by each
 //!   finger's IK, warm-started from the previous sample, within the joint limits, and where
 //!   that misses or jumps, the solution nearest the previous sample's among a few more starts
@@ -42,6 +44,7 @@
 //!   trajectories last minutes for one slow joint). The closing takes `closing_time`,
 //!   stretched uniformly the same way.
 
+mod closing;
 mod follow;
 pub mod spline;
 mod timing;
@@ -382,7 +385,12 @@ impl<'h> TrajectoryGenerator<'h> {
         let sample = self.sample_segment(n - 4, 1.0);
         self.approach.push(Pending { u, sample });
         let closed = self.closing_palm(last);
-        let closing: Vec<TrajectorySample> = (1..=self.params.closing_samples.max(1))
+        let start: Vec<DVector<f64>> = self
+            .fingers
+            .iter()
+            .map(|&f| self.joints[f].clone())
+            .collect();
+        let mut closing: Vec<TrajectorySample> = (1..=self.params.closing_samples.max(1))
             .map(|k| {
                 let tau = k as f64 / self.params.closing_samples.max(1) as f64;
                 let share = 1.0 - quintic(tau);
@@ -401,6 +409,9 @@ impl<'h> TrajectoryGenerator<'h> {
                 self.solve(points, last.normals.to_vec(), offset, palm)
             })
             .collect();
+        if let Some((surface, _)) = &self.surface {
+            closing::close_in_joint_space(self.hand, &self.fingers, &start, surface, &mut closing);
+        }
         self.time(closing)
     }
 

@@ -211,3 +211,72 @@ fn on_the_surface_at_rest_the_approach_is_held_at_delta_f() {
     let tol = TrajectoryParams::default().offset_tolerance;
     assert!(held <= tol + 1e-9, "held, the approach departs by {held} m");
 }
+
+/// The sphere's trajectory with three fingers, its closing with finger 0's joints flipped
+/// (its abduction turned by 1.2 rad over the closing's first half, as IK does where the straight
+/// closing passes the abduction axis), the joints where the approach ends, and the closing's
+/// samples as the generator made them.
+fn flipped_closing() -> (Hand, Vec<usize>, Vec<DVector<f64>>, Vec<TrajectorySample>) {
+    let fingers = vec![0, 1, 2];
+    let (traj, _, _) = sphere_trajectory(&fingers);
+    let n = TrajectoryParams::default().closing_samples;
+    let first = traj.samples.len() - n;
+    let start = traj.samples[first - 1].joints.clone();
+    let mut closing = traj.samples[first..].to_vec();
+    for s in &mut closing[..n / 2] {
+        s.joints[0][0] += 1.2;
+    }
+    (Hand::builtin(), fingers, start, closing)
+}
+
+#[test]
+fn a_closing_that_flips_a_finger_goes_in_joint_space_where_the_way_is_clear() {
+    let (hand, fingers, start, straight) = flipped_closing();
+    let (_, snap) = sphere();
+    let surface = SurfaceQuery::new(&snap).unwrap();
+    let mut closing = straight.clone();
+    let replaced = closing::close_in_joint_space(&hand, &fingers, &start, &surface, &mut closing);
+    assert_eq!(replaced, 1, "only the flipped finger");
+    let path: Vec<&DVector<f64>> = std::iter::once(&start[0])
+        .chain(closing.iter().map(|s| &s.joints[0]))
+        .collect();
+    let step = path
+        .windows(2)
+        .map(|w| (w[1] - w[0]).amax())
+        .fold(0.0, f64::max);
+    assert!(step <= follow::JUMP, "a joint steps {step} rad");
+    let (end, was) = (closing.last().unwrap(), straight.last().unwrap());
+    assert_eq!(end.joints, was.joints, "the same closed joints");
+    assert_eq!(
+        end.points, was.points,
+        "the last touch points on the contacts"
+    );
+    let radius = hand.fingertip_radius;
+    for (s, t) in closing.iter().zip(&straight) {
+        // the other fingers as they were; finger 0's touch point follows its fingertip, out of
+        // the sphere
+        assert_eq!(s.joints[1..], t.joints[1..]);
+        let centre = hand.fingertip_in_world(&s.palm, 0, &s.joints[0]);
+        if s != end {
+            assert!((s.points[0] - (centre - s.normals[0] * radius)).norm() < 1e-12);
+        }
+        assert!((centre - CENTRE).norm() >= RADIUS + radius - 1e-3);
+    }
+}
+
+#[test]
+fn a_closing_in_joint_space_that_would_cut_the_surface_is_not_taken() {
+    let (hand, fingers, start, straight) = flipped_closing();
+    // a sphere half a fingertip radius larger: the fingertip sinks into it before the end
+    let grown = Ellipsoid {
+        centre: CENTRE,
+        axes: Matrix3::from_columns(&[Vec3::z(), Vec3::x(), Vec3::y()]),
+        semi_axes: Vec3::repeat(RADIUS + 0.5 * hand.fingertip_radius),
+    };
+    let snap = Membrane::on_ellipsoid(&grown, MembraneParams::default()).snapshot();
+    let surface = SurfaceQuery::new(&snap).unwrap();
+    let mut closing = straight.clone();
+    let replaced = closing::close_in_joint_space(&hand, &fingers, &start, &surface, &mut closing);
+    assert_eq!(replaced, 0);
+    assert_eq!(closing, straight, "the straight closing kept, flip and all");
+}
