@@ -390,6 +390,7 @@ impl<'h> TrajectoryGenerator<'h> {
             .iter()
             .map(|&f| self.joints[f].clone())
             .collect();
+        let approach_residual = self.max_residual;
         let mut closing: Vec<TrajectorySample> = (1..=self.params.closing_samples.max(1))
             .map(|k| {
                 let tau = k as f64 / self.params.closing_samples.max(1) as f64;
@@ -410,7 +411,17 @@ impl<'h> TrajectoryGenerator<'h> {
             })
             .collect();
         if let Some((surface, _)) = &self.surface {
-            closing::close_in_joint_space(self.hand, &self.fingers, &start, surface, &mut closing);
+            if closing::close_in_joint_space(
+                self.hand,
+                &self.fingers,
+                &start,
+                surface,
+                &mut closing,
+            ) > 0
+            {
+                // the straight closing's misses where the finger flipped are not the motion's
+                self.max_residual = approach_residual.max(self.closing_residual(&closing));
+            }
         }
         self.time(closing)
     }
@@ -430,6 +441,23 @@ impl<'h> TrajectoryGenerator<'h> {
             best,
         )
         .0
+    }
+
+    /// The largest distance (m) of a fingertip centre, by the joints of `samples`, from its
+    /// target (the touch point a fingertip radius out along the normal).
+    fn closing_residual(&self, samples: &[TrajectorySample]) -> f64 {
+        samples
+            .iter()
+            .flat_map(|s| {
+                let centres = self.centres(&s.points, &s.normals);
+                self.fingers
+                    .iter()
+                    .zip(centres)
+                    .zip(&s.joints)
+                    .map(|((&f, c), q)| (self.hand.fingertip_in_world(&s.palm, f, q) - c).norm())
+                    .collect::<Vec<_>>()
+            })
+            .fold(0.0, f64::max)
     }
 
     /// The fingertip centres on touch points `points` (m) with outward normals `normals`: the

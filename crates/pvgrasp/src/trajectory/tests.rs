@@ -237,6 +237,16 @@ fn a_closing_that_flips_a_finger_goes_in_joint_space_where_the_way_is_clear() {
     let mut closing = straight.clone();
     let replaced = closing::close_in_joint_space(&hand, &fingers, &start, &surface, &mut closing);
     assert_eq!(replaced, 1, "only the flipped finger");
+    // the flipped joints miss their touch points by centimetres; the blend follows its own
+    let gen = TrajectoryGenerator::new(
+        &hand,
+        &fingers,
+        &start,
+        PlannerParams::default().safety_distance,
+        TrajectoryParams::default(),
+    );
+    let (before, after) = (gen.closing_residual(&straight), gen.closing_residual(&closing));
+    assert!(before > 1e-2 && after <= 1e-3, "{before} m, then {after} m");
     let path: Vec<&DVector<f64>> = std::iter::once(&start[0])
         .chain(closing.iter().map(|s| &s.joints[0]))
         .collect();
