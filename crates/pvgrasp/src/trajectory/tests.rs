@@ -245,7 +245,10 @@ fn a_closing_that_flips_a_finger_goes_in_joint_space_where_the_way_is_clear() {
         PlannerParams::default().safety_distance,
         TrajectoryParams::default(),
     );
-    let (before, after) = (gen.closing_residual(&straight), gen.closing_residual(&closing));
+    let (before, after) = (
+        gen.closing_residual(&straight),
+        gen.closing_residual(&closing),
+    );
     assert!(before > 1e-2 && after <= 1e-3, "{before} m, then {after} m");
     let path: Vec<&DVector<f64>> = std::iter::once(&start[0])
         .chain(closing.iter().map(|s| &s.joints[0]))
