@@ -31,7 +31,8 @@
 //!   normals, or its point in the shell) to the contacts by the quintic blend (at rest at both
 //!   ends, so speed and acceleration stay continuous at the join). A finger whose joints would
 //!   flip on that straight path (near its abduction axis) closes by the same blend in joint
-//!   space instead, where its fingertip stays out of the surface at rest (`closing.rs`).
+//!   space instead, where its fingertip stays out of the surface at rest; a flip on the approach
+//!   is bridged the same way over the samples about it (`closing.rs`).
 //! - Joints: every sample's fingertip centre (touch point + fingertip radius along v_i) by each
 //!   finger's IK, warm-started from the previous sample, within the joint limits, and where
 //!   that misses or jumps, the solution nearest the previous sample's among a few more starts
@@ -224,6 +225,7 @@ impl Control {
 }
 
 /// A sample before its time is known: its place in B-spline segments (one unit a segment).
+#[derive(Clone)]
 struct Pending {
     u: f64,
     sample: TrajectorySample,
@@ -390,7 +392,6 @@ impl<'h> TrajectoryGenerator<'h> {
             .iter()
             .map(|&f| self.joints[f].clone())
             .collect();
-        let approach_residual = self.max_residual;
         let mut closing: Vec<TrajectorySample> = (1..=self.params.closing_samples.max(1))
             .map(|k| {
                 let tau = k as f64 / self.params.closing_samples.max(1) as f64;
@@ -410,17 +411,17 @@ impl<'h> TrajectoryGenerator<'h> {
                 self.solve(points, last.normals.to_vec(), offset, palm)
             })
             .collect();
-        if let Some((surface, _)) = &self.surface {
-            if closing::close_in_joint_space(
-                self.hand,
-                &self.fingers,
-                &start,
-                surface,
-                &mut closing,
-            ) > 0
-            {
-                // the straight closing's misses where the finger flipped are not the motion's
-                self.max_residual = approach_residual.max(self.closing_residual(&closing));
+        if let Some((surface, _)) = self.surface.clone() {
+            let (hand, fingers) = (self.hand, &self.fingers);
+            let closed =
+                closing::close_in_joint_space(hand, fingers, &start, &surface, &mut closing);
+            let clearance = hand.fingertip_radius + 0.25 * self.safety_distance;
+            let bridged =
+                closing::bridge_flips(hand, fingers, &surface, clearance, &mut self.approach);
+            if closed + bridged > 0 {
+                // the IK's misses where a finger flipped are not the motion's
+                let approach = self.approach.iter().map(|p| &p.sample);
+                self.max_residual = self.residual(approach.chain(&closing));
             }
         }
         self.time(closing)
@@ -445,9 +446,8 @@ impl<'h> TrajectoryGenerator<'h> {
 
     /// The largest distance (m) of a fingertip centre, by the joints of `samples`, from its
     /// target (the touch point a fingertip radius out along the normal).
-    fn closing_residual(&self, samples: &[TrajectorySample]) -> f64 {
+    fn residual<'s>(&self, samples: impl Iterator<Item = &'s TrajectorySample>) -> f64 {
         samples
-            .iter()
             .flat_map(|s| {
                 let centres = self.centres(&s.points, &s.normals);
                 self.fingers

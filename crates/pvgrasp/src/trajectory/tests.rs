@@ -245,10 +245,7 @@ fn a_closing_that_flips_a_finger_goes_in_joint_space_where_the_way_is_clear() {
         PlannerParams::default().safety_distance,
         TrajectoryParams::default(),
     );
-    let (before, after) = (
-        gen.closing_residual(&straight),
-        gen.closing_residual(&closing),
-    );
+    let (before, after) = (gen.residual(straight.iter()), gen.residual(closing.iter()));
     assert!(before > 1e-2 && after <= 1e-3, "{before} m, then {after} m");
     let path: Vec<&DVector<f64>> = std::iter::once(&start[0])
         .chain(closing.iter().map(|s| &s.joints[0]))
@@ -292,4 +289,62 @@ fn a_closing_in_joint_space_that_would_cut_the_surface_is_not_taken() {
     let replaced = closing::close_in_joint_space(&hand, &fingers, &start, &surface, &mut closing);
     assert_eq!(replaced, 0);
     assert_eq!(closing, straight, "the straight closing kept, flip and all");
+}
+
+/// The sphere's approach (three fingers), as the generator's pending samples, with finger 0's
+/// abduction turned by 0.4 rad from sample `at` on: a step past the IK's jump limit.
+fn flipped_approach(at: usize) -> (Hand, Vec<usize>, Vec<Pending>) {
+    let fingers = vec![0, 1, 2];
+    let (traj, _, _) = sphere_trajectory(&fingers);
+    let mut approach: Vec<Pending> = traj
+        .samples
+        .into_iter()
+        .filter(|s| s.t <= traj.closing_start)
+        .enumerate()
+        .map(|(k, sample)| Pending {
+            u: k as f64,
+            sample,
+        })
+        .collect();
+    for p in &mut approach[at..] {
+        p.sample.joints[0][0] += 0.4;
+    }
+    (Hand::builtin(), fingers, approach)
+}
+
+#[test]
+fn a_flip_on_the_approach_is_bridged_in_joint_space_where_the_way_is_clear() {
+    let (hand, fingers, flipped) = flipped_approach(60);
+    let (_, snap) = sphere();
+    let surface = SurfaceQuery::new(&snap).unwrap();
+    let clearance = hand.fingertip_radius + 0.25 * PlannerParams::default().safety_distance;
+    let mut approach = flipped.clone();
+    let bridged = closing::bridge_flips(&hand, &fingers, &surface, clearance, &mut approach);
+    assert_eq!(bridged, 1);
+    let step = approach
+        .windows(2)
+        .map(|w| (&w[1].sample.joints[0] - &w[0].sample.joints[0]).amax())
+        .fold(0.0, f64::max);
+    assert!(step <= follow::JUMP, "a joint steps {step} rad");
+    // a few samples each side changed, finger 0's only; the rest as they were
+    let changed: Vec<usize> = (0..approach.len())
+        .filter(|&k| approach[k].sample != flipped[k].sample)
+        .collect();
+    assert!(changed.len() >= 2 && changed.len() <= 48, "{changed:?}");
+    assert!(changed.first() < Some(&60) && changed.last() >= Some(&60));
+    for &k in &changed {
+        let (s, t) = (&approach[k].sample, &flipped[k].sample);
+        assert_eq!(s.joints[1..], t.joints[1..]);
+        let centre = hand.fingertip_in_world(&s.palm, 0, &s.joints[0]);
+        assert!((s.points[0] - (centre - s.normals[0] * hand.fingertip_radius)).norm() < 1e-12);
+        assert!((centre - CENTRE).norm() - RADIUS >= clearance);
+    }
+    // with a clearance the approach cannot keep (δ_f off is where it hovers), no bridge
+    let mut kept = flipped.clone();
+    let strict = hand.fingertip_radius + 2.0 * PlannerParams::default().safety_distance;
+    assert_eq!(
+        closing::bridge_flips(&hand, &fingers, &surface, strict, &mut kept),
+        0
+    );
+    assert!(kept.iter().zip(&flipped).all(|(a, b)| a.sample == b.sample));
 }
