@@ -41,13 +41,22 @@ const FLIP_MOVE: f64 = 1e-3;
 /// first.
 const BRIDGES: [usize; 5] = [4, 8, 12, 16, 24];
 
+/// The largest change of any joint from `a` to `b` (rad, or m for a prismatic joint), without
+/// the vector `b − a` (the approach's every sample is asked).
+fn joint_step(a: &DVector<f64>, b: &DVector<f64>) -> f64 {
+    a.iter()
+        .zip(b.iter())
+        .map(|(x, y)| (y - x).abs())
+        .fold(0.0, f64::max)
+}
+
 /// The largest step of any joint along `path` (rad, or m for a prismatic joint).
 fn largest_step<'a>(path: impl Iterator<Item = &'a DVector<f64>>) -> f64 {
     let mut last: Option<&DVector<f64>> = None;
     let mut largest: f64 = 0.0;
     for q in path {
         if let Some(p) = last {
-            largest = largest.max((q - p).amax());
+            largest = largest.max(joint_step(p, q));
         }
         last = Some(q);
     }
@@ -148,10 +157,11 @@ pub(super) fn close_in_joint_space(
 }
 
 /// Bridges, in the approach's samples `approach`, every flip of a grasping finger (a step of
-/// its joints by more than [`JUMP`] for a touch point moving less than [`FLIP_MOVE`]): the samples about it (the fewest of [`BRIDGES`] each side) take the
-/// blend from the joints before them to those after, where that keeps every step within
-/// [`JUMP`], the fingertip `clearance` (m) off `surface` and the finger clear of the others;
-/// the first and last samples keep theirs. Returns how many flips it bridged.
+/// its joints by more than [`JUMP`] for a touch point moving less than [`FLIP_MOVE`]): the
+/// samples about it (the fewest of [`BRIDGES`] each side) take the blend from the joints before
+/// them to those after, where that keeps every step within [`JUMP`], the fingertip `clearance`
+/// (m) off `surface` and the finger clear of the others; the first and last samples keep
+/// theirs. Returns how many flips it bridged.
 pub(super) fn bridge_flips(
     hand: &Hand,
     fingers: &[usize],
@@ -172,7 +182,7 @@ pub(super) fn bridge_flips(
         while k + 1 < approach.len() {
             let (s, t) = (&approach[k].sample, &approach[k + 1].sample);
             // a flip: the joints jump while the touch point hardly moves (not a fast target)
-            let step = (&t.joints[i] - &s.joints[i]).amax();
+            let step = joint_step(&s.joints[i], &t.joints[i]);
             if step <= JUMP || (t.points[i] - s.points[i]).norm() >= FLIP_MOVE {
                 k += 1;
                 continue;

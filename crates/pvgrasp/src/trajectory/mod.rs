@@ -413,12 +413,12 @@ impl<'h> TrajectoryGenerator<'h> {
             .collect();
         if let Some((surface, _)) = self.surface.clone() {
             let (hand, fingers) = (self.hand, &self.fingers);
-            let closed =
+            let rejoined =
                 closing::close_in_joint_space(hand, fingers, &start, &surface, &mut closing);
             let clearance = hand.fingertip_radius + 0.25 * self.safety_distance;
             let bridged =
                 closing::bridge_flips(hand, fingers, &surface, clearance, &mut self.approach);
-            if closed + bridged > 0 {
+            if rejoined + bridged > 0 {
                 // the IK's misses where a finger flipped are not the motion's
                 let approach = self.approach.iter().map(|p| &p.sample);
                 self.max_residual = self.residual(approach.chain(&closing));
