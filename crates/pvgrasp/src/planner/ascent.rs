@@ -112,6 +112,7 @@
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
 
+use super::surface::crease_angles;
 use super::trail::Climb;
 use super::{fingertip_clears_table, keeps_order, Grasp, Planner};
 use crate::hand::fingers_collide;
@@ -357,9 +358,16 @@ impl Planner<'_> {
                 .evaluate(p, n, &c_m, rho, &ascent.quality)
                 .unwrap_or(0.0),
         };
-        // the penalty of contacts at grid points `points` for their creases
-        let crease: Vec<f64> = (0..snap.positions.len())
-            .map(|k| (snap.crease_angle(k) - ascent.crease_threshold).max(0.0))
+        let rest = self.rest.clone().filter(|q| q.step() == snap.step);
+        // the penalty of contacts at grid points `points` for their creases (on the surface at
+        // rest its creases are found once for every climb)
+        let angles = rest.as_ref().map_or_else(
+            || std::borrow::Cow::Owned(crease_angles(snap)),
+            |q| std::borrow::Cow::Borrowed(q.crease_angles()),
+        );
+        let crease: Vec<f64> = angles
+            .iter()
+            .map(|a| (a - ascent.crease_threshold).max(0.0))
             .collect();
         let penalty = |points: &[usize]| {
             ascent.crease_penalty * points.iter().map(|&k| crease[k]).sum::<f64>()
@@ -370,7 +378,6 @@ impl Planner<'_> {
         let approach = self.approach;
         let limits = self.climb_limits(snap, &start);
         let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
-        let rest = self.rest.clone().filter(|q| q.step() == snap.step);
         let table = self.table;
         // whether a fingertip touching grid point k clears the table and has room to hover δ_f
         // off the surface at rest (each point's room found once, `SurfaceQuery::fits_at`)

@@ -542,7 +542,13 @@ impl<'h> Planner<'h> {
     /// The queries on `snap`, the surface at rest (built once).
     fn rest_surface(&mut self, snap: &Snapshot) -> Option<std::sync::Arc<surface::SurfaceQuery>> {
         if self.rest.as_ref().is_none_or(|q| q.step() != snap.step) {
-            self.rest = surface::SurfaceQuery::new(snap).map(std::sync::Arc::new);
+            // the climbs ask every point's crease
+            self.rest = if self.params.ascent.measure.is_some() {
+                surface::SurfaceQuery::with_creases(snap)
+            } else {
+                surface::SurfaceQuery::new(snap)
+            }
+            .map(std::sync::Arc::new);
         }
         self.rest.clone()
     }

@@ -29,11 +29,36 @@ pub struct SurfaceQuery {
     /// once asked (the climbs from every start ask the same points, each a few distance
     /// queries).
     at_points: Vec<std::sync::OnceLock<(f64, Option<f64>)>>,
+    /// Each grid point's crease (`Snapshot::crease_angle`, rad), once asked: the crease
+    /// penalty of every climb's candidates reads them all (0.4 ms on the teddy's 1,523 points,
+    /// once per surface instead of once per climb).
+    creases: std::sync::OnceLock<Vec<f64>>,
 }
 
 impl SurfaceQuery {
     /// The queries on `snap`; `None` when its triangles do not make a mesh.
     pub fn new(snap: &Snapshot) -> Option<Self> {
+        Self::build(snap, std::sync::OnceLock::new())
+    }
+
+    /// `new`, with the creases (`crease_angles`) found on a thread of their own while parry
+    /// builds the mesh's tree and pseudo-normals (2 ms on the teddy's surface at rest, when
+    /// the parallel pipeline's other threads wait): the planner's surface at rest, which its
+    /// climbs ask.
+    pub fn with_creases(snap: &Snapshot) -> Option<Self> {
+        std::thread::scope(|scope| {
+            let creases = scope.spawn(|| crease_angles(snap));
+            let query = Self::build(snap, std::sync::OnceLock::new());
+            let creases = creases
+                .join()
+                .unwrap_or_else(|e| std::panic::resume_unwind(e));
+            query.inspect(|q| {
+                let _ = q.creases.set(creases);
+            })
+        })
+    }
+
+    fn build(snap: &Snapshot, creases: std::sync::OnceLock<Vec<f64>>) -> Option<Self> {
         let vertices = snap
             .positions
             .iter()
@@ -51,7 +76,13 @@ impl SurfaceQuery {
             at_points: (0..snap.positions.len())
                 .map(|_| std::sync::OnceLock::new())
                 .collect(),
+            creases,
         })
+    }
+
+    /// Each grid point's crease (`Snapshot::crease_angle`, rad), found once.
+    pub fn crease_angles(&self) -> &[f64] {
+        self.creases.get_or_init(|| crease_angles(&self.snap))
     }
 
     /// The membrane step of the snapshot queried.
@@ -163,4 +194,11 @@ impl SurfaceQuery {
         }
         Some(hi)
     }
+}
+
+/// `Snapshot::crease_angle` (rad) at every grid point of `snap`.
+pub(crate) fn crease_angles(snap: &Snapshot) -> Vec<f64> {
+    (0..snap.positions.len())
+        .map(|k| snap.crease_angle(k))
+        .collect()
 }
