@@ -2,13 +2,16 @@
 //! (13 masks of 1280x960, n_s = 1,523): from the hand preshape to the planner's end, with three
 //! fingers, on one core (the paper's whole process: about 1.5 s; the target for planning: 5 ms),
 //! with the paper's planner alone, with the quality ascent that follows it by default, and with
-//! that ascent's pair moves (as `compare` climbs).
+//! that ascent's pair moves (as `compare` climbs); and the fingers' trajectory along the
+//! default plan's grasps, pushed one at a time (their samples made in batches of 64, the fingers
+//! on threads of their own).
 
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use pvgrasp::hand::{preshape_hand, PreshapeOptions};
 use pvgrasp::planner::{Ascent, Planner, PlannerParams};
+use pvgrasp::trajectory::{TrajectoryGenerator, TrajectoryParams};
 use std::hint::black_box;
 
 fn benches(c: &mut Criterion) {
@@ -89,6 +92,25 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    // the default plan's grasps, and the trajectory along them from the hand preshape
+    let params = PlannerParams::default();
+    let delta = params.safety_distance;
+    let mut planner = Planner::new(&hand, &pre, &surface, table, params);
+    while planner.step(&surface, true).is_none() {}
+    let (history, rest) = (planner.history().to_vec(), planner.surface_at_rest());
+    let last = history.last().expect("a grasp").clone();
+    g.bench_function("trajectory along the plan (teddy, 3 fingers)", |b| {
+        b.iter(|| {
+            let params = TrajectoryParams::default();
+            let mut gen = TrajectoryGenerator::new(&hand, &fingers, &pre.joints, delta, params);
+            gen.push_pose(&pre.contacts, &pre.normals, &pre.palm);
+            if let Some(q) = &rest {
+                gen.hold_on(q.clone());
+            }
+            history.iter().for_each(|h| gen.push(h));
+            black_box(gen.finish(&last))
+        })
+    });
     g.finish();
 }
 

@@ -259,9 +259,7 @@ fn plan_serial(
     if let Some(q) = planner.surface_at_rest() {
         gen.hold_on(q);
     }
-    for g in planner.history() {
-        gen.push(g);
-    }
+    gen.push_all(planner.history());
     let trajectory = gen.finish(planner.final_grasp().expect("at least one step"));
     let t4 = Instant::now();
     let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;

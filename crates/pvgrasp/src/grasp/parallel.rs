@@ -32,7 +32,9 @@ enum Via {
     Begin(HandPreshape),
     /// The surface at rest, once the planner has it (before the grasps planned on it).
     Rest(Arc<SurfaceQuery>),
-    Grasp(Grasp),
+    /// The planner's grasps since the last (one a step while the surface forms; a climb's
+    /// via points all at once when the climbs end).
+    Grasps(Vec<Grasp>),
 }
 
 /// The membrane's side: publishes every state, and stops the membrane when the planner has
@@ -98,8 +100,9 @@ fn run_planner(
                 rest_sent = true;
             }
         }
-        for g in &planner.history()[sent..] {
-            let _ = tx.send(Via::Grasp(g.clone()));
+        let new = &planner.history()[sent..];
+        if !new.is_empty() {
+            let _ = tx.send(Via::Grasps(new.to_vec()));
         }
         sent = planner.history().len();
     };
@@ -162,9 +165,9 @@ fn run_trajectory(
     for message in rx.iter() {
         let t = Instant::now();
         match message {
-            Via::Grasp(g) => {
-                gen.push(&g);
-                last = Some(g);
+            Via::Grasps(grasps) => {
+                gen.push_all(&grasps);
+                last = grasps.last().cloned();
             }
             Via::Rest(q) => gen.hold_on(q),
             Via::Begin(_) => {}

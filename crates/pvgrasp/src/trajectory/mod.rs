@@ -36,7 +36,9 @@
 //! - Joints: every sample's fingertip centre (touch point + fingertip radius along v_i) by each
 //!   finger's IK, warm-started from the previous sample, within the joint limits, and where
 //!   that misses or jumps, the solution nearest the previous sample's among a few more starts
-//!   (`follow`); the palm follows the smoothed palm poses.
+//!   (`follow`); the palm follows the smoothed palm poses. The samples are made a batch of via
+//!   points at a time, finger by finger, the fingers on threads of their own when the batch is
+//!   large (`batch.rs`; the same samples, bit for bit).
 //! - Timing: a segment takes Δ = `step_time`, or longer where that would move a joint faster
 //!   than its velocity limit or a fingertip faster than `max_fingertip_speed`. The time per
 //!   unit of spline parameter is a cubic B-spline whose control values are the largest of those
@@ -45,17 +47,18 @@
 //!   trajectories last minutes for one slow joint). The closing takes `closing_time`,
 //!   stretched uniformly the same way.
 
+mod batch;
 mod closing;
 mod follow;
 pub mod spline;
 mod timing;
 
-use crate::hand::{closing_palm, fingertip_centres, Hand, IkOptions};
+use crate::hand::{closing_palm, fingertip_centres, Hand};
 use crate::planner::{Grasp, SurfaceQuery};
 use crate::Vec3;
 use follow::follow;
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion};
-use spline::{bspline, bspline_rotation, quintic};
+use spline::quintic;
 use std::sync::Arc;
 
 /// A fingertip within this of its target reaches it (m): the planner's `reach_tolerance`.
@@ -249,6 +252,8 @@ pub struct TrajectoryGenerator<'h> {
     /// The surface at rest the samples are held δ_f off, once known, and the spline parameter
     /// (segments) from which the hold ramps in.
     surface: Option<(Arc<SurfaceQuery>, f64)>,
+    /// The approach's samples waiting for their fingers (`batch.rs`).
+    queued: Vec<batch::Queued>,
 }
 
 impl<'h> TrajectoryGenerator<'h> {
@@ -275,6 +280,7 @@ impl<'h> TrajectoryGenerator<'h> {
             joints: joints.to_vec(),
             max_residual: 0.0,
             surface: None,
+            queued: Vec::new(),
         }
     }
 
@@ -288,6 +294,8 @@ impl<'h> TrajectoryGenerator<'h> {
     /// three segments that mix the via points before it with those after, so the path stays
     /// continuous.
     pub fn hold_on(&mut self, surface: Arc<SurfaceQuery>) {
+        // the samples queued are made without the hold
+        self.flush();
         let from = self.control.len() as f64 - 3.0;
         self.surface = Some((surface, from));
     }
@@ -336,9 +344,28 @@ impl<'h> TrajectoryGenerator<'h> {
         self.push_pose(&grasp.contacts, &grasp.normals, &grasp.palm);
     }
 
+    /// `push` of each of `grasps`, their samples made as one batch (`batch.rs`: the fingers
+    /// on threads of their own).
+    pub fn push_all<'g>(&mut self, grasps: impl IntoIterator<Item = &'g Grasp>) {
+        for g in grasps {
+            self.add_via(&g.contacts, &g.normals, &g.palm);
+        }
+        if self.queued.len() >= batch::FLUSH_AT {
+            self.flush();
+        }
+    }
+
     /// Takes a via point given as contacts (m) with outward normals, in contact order, and the
     /// palm (palm → world): the hand preshape, before the planner's first grasp.
     pub fn push_pose(&mut self, contacts: &[Vec3], normals: &[Vec3], palm: &Isometry3<f64>) {
+        self.add_via(contacts, normals, palm);
+        if self.queued.len() >= batch::FLUSH_AT {
+            self.flush();
+        }
+    }
+
+    /// `push_pose`, its samples left queued.
+    fn add_via(&mut self, contacts: &[Vec3], normals: &[Vec3], palm: &Isometry3<f64>) {
         let offsets = vec![self.safety_distance; contacts.len()];
         let target = Control::at(contacts, normals, palm, &offsets);
         self.vias += 1;
@@ -383,9 +410,8 @@ impl<'h> TrajectoryGenerator<'h> {
         self.emit();
         // the final point itself, where the last segment ends
         let n = self.control.len();
-        let u = self.next_segment as f64;
-        let sample = self.sample_segment(n - 4, 1.0);
-        self.approach.push(Pending { u, sample });
+        self.queue(n - 4, 1.0);
+        self.flush();
         let closed = self.closing_palm(last);
         let start: Vec<DVector<f64>> = self
             .fingers
@@ -471,58 +497,24 @@ impl<'h> TrajectoryGenerator<'h> {
         let per = self.params.samples_per_step.max(1);
         while self.next_segment + 4 <= self.control.len() {
             for k in 0..per {
-                let s = k as f64 / per as f64;
-                let sample = self.sample_segment(self.next_segment, s);
-                self.approach.push(Pending {
-                    u: self.next_segment as f64 + s,
-                    sample,
-                });
+                self.queue(self.next_segment, k as f64 / per as f64);
             }
             self.next_segment += 1;
         }
     }
 
-    /// The sample at s of segment `j` (control points j..j+4), its joints solved.
-    fn sample_segment(&mut self, j: usize, s: f64) -> TrajectorySample {
-        let c = &self.control[j..j + 4];
-        let n = self.fingers.len();
-        let normals: Vec<Vec3> = (0..n)
-            .map(|i| {
-                let v = c.iter().map(|x| &x.normals[i]).collect::<Vec<_>>();
-                bspline([v[0], v[1], v[2], v[3]], s)
-                    .try_normalize(1e-12)
-                    .unwrap_or(c[3].normals[i])
-            })
-            .collect();
-        let points: Vec<Vec3> = (0..n)
-            .map(|i| {
-                let x = bspline(
-                    [
-                        &c[0].touch[i],
-                        &c[1].touch[i],
-                        &c[2].touch[i],
-                        &c[3].touch[i],
-                    ],
-                    s,
-                );
-                self.to_shell(x, &normals[i], j as f64 + s)
-            })
-            .collect();
-        let at = bspline(
-            [&c[0].palm_at, &c[1].palm_at, &c[2].palm_at, &c[3].palm_at],
-            s,
-        );
-        let turn = bspline_rotation(
-            [
-                &c[0].palm_turn,
-                &c[1].palm_turn,
-                &c[2].palm_turn,
-                &c[3].palm_turn,
-            ],
-            s,
-        );
-        let palm = Isometry3::from_parts(Translation3::from(at), turn);
-        self.solve(points, normals, self.safety_distance, palm)
+    /// Queues the sample at `s` of segment `segment` (`batch.rs`), its newest via point as a
+    /// sample made now would have it.
+    fn queue(&mut self, segment: usize, s: f64) {
+        let via = self.newest_via();
+        self.queued.push(batch::Queued { segment, s, via });
+    }
+
+    /// The newest via point of a sample made now: segment j's newest control point, j + 3, is
+    /// via point j + 1 (the first via point is taken three times); the final point's copies are
+    /// not via points.
+    fn newest_via(&self) -> usize {
+        (self.next_segment + 1).min(self.vias.saturating_sub(1))
     }
 
     /// The sample with touch points `points` (m) offset `offset` (m) along `normals`, the palm
@@ -535,12 +527,7 @@ impl<'h> TrajectoryGenerator<'h> {
         palm: Isometry3<f64>,
     ) -> TrajectorySample {
         // from the previous sample (see `follow`), the first from the joints given
-        let ik = IkOptions {
-            restarts: 2,
-            max_step: 0.05,
-            tolerance: 1e-4,
-            ..IkOptions::default()
-        };
+        let ik = Self::sample_ik();
         let centres = self.centres(&points, &normals);
         let to_palm = palm.inverse();
         let mut worst: f64 = 0.0;
@@ -557,9 +544,7 @@ impl<'h> TrajectoryGenerator<'h> {
             .iter()
             .map(|&f| self.joints[f].clone())
             .collect();
-        // segment j's newest control point, j + 3, is via point j + 1 (the first via point is
-        // taken three times); the final point's copies are not via points
-        let via = (self.next_segment + 1).min(self.vias.saturating_sub(1));
+        let via = self.newest_via();
         TrajectorySample {
             t: 0.0,
             points,

@@ -348,3 +348,48 @@ fn a_flip_on_the_approach_is_bridged_in_joint_space_where_the_way_is_clear() {
     );
     assert!(kept.iter().zip(&flipped).all(|(a, b)| a.sample == b.sample));
 }
+
+/// The approach's samples are the same, bit for bit, made one via point at a time (batches of
+/// `FLUSH_AT` samples, the fingers one after another below `THREADED_FROM`) or all at once
+/// (one batch, the fingers on threads of their own), held on the surface at rest or not.
+#[test]
+fn a_batch_of_via_points_makes_the_same_samples_as_one_at_a_time() {
+    let fingers = [0, 1, 2];
+    let (_, history, _) = sphere_trajectory(&fingers);
+    let per = TrajectoryParams::default().samples_per_step;
+    assert!(
+        history.len() * per >= 2 * batch::FLUSH_AT,
+        "{} via points: too few for a threaded batch",
+        history.len()
+    );
+    let (e, snap) = sphere();
+    let hand = Hand::builtin();
+    let pre = preshape_hand(&hand, &e, &fingers, None, &Default::default()).unwrap();
+    let query = Arc::new(SurfaceQuery::new(&snap).unwrap());
+    let last = history.last().unwrap();
+    for hold in [false, true] {
+        let make = |all: bool| {
+            let mut gen = TrajectoryGenerator::new(
+                &hand,
+                &fingers,
+                &pre.joints,
+                PlannerParams::default().safety_distance,
+                TrajectoryParams::default(),
+            );
+            if hold {
+                gen.hold_on(Arc::clone(&query));
+            }
+            if all {
+                gen.push_all(&history);
+            } else {
+                for g in &history {
+                    gen.push(g);
+                }
+            }
+            gen.finish(last)
+        };
+        let (one, all) = (make(false), make(true));
+        assert_eq!(one.samples.len(), all.samples.len());
+        assert!(one == all, "hold {hold}: the batched samples differ");
+    }
+}
