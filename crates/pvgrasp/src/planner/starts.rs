@@ -16,7 +16,9 @@
 //! (across a valley of the surface), the hand holds every via point (2 mm apart) of the way, the
 //! fingertips clear the table, fit beside the surface and keep apart, and the grasp plane keeps the
 //! constraints the climb keeps (near c_m with k_cm > 0, within `max_plane_tilt` of the preshape's;
-//! or no farther than the paper's grasp). Each start is climbed on a thread of its own; the grasp
+//! or no farther than the paper's grasp). The starts are climbed on as many threads as there are
+//! cores, each thread taking the next start left in order (a thread per start, 8–10 of them on
+//! two cores, made the teddy's k_cm = 0 Q3 plan about 6 ms slower, in 85 ms); the grasp
 //! of the highest climb is the plan, and its trajectory follows the way to its start and then its
 //! climb. `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one climb from the
 //! paper's grasp.
@@ -123,31 +125,47 @@ impl Planner<'_> {
             self.lay_trail(snap, &climb.trail);
             return climb.moves;
         }
-        // each start on a thread of its own, not on rayon's pool: the parallel pipeline (and
+        // on threads of their own, not on rayon's pool: the parallel pipeline (and
         // `eval`'s objects) may hold every worker of the pool blocked on a planner's thread
         let origin: &Planner = self;
         let paper = &paper;
-        let climbs: Vec<(Climb, Planner)> = std::thread::scope(|scope| {
-            let handles: Vec<_> = ways
-                .iter()
-                .enumerate()
-                .map(|(j, &way)| {
-                    scope.spawn(move || {
-                        let mut planner = origin.clone();
-                        if j > 0 && !planner.slide(snap, paper, way) {
-                            return None;
+        let climb_from = |j: usize| {
+            let way = ways[j];
+            let mut planner = origin.clone();
+            if j > 0 && !planner.slide(snap, paper, way) {
+                return None;
+            }
+            let climb = planner.ascend(snap);
+            // another start's climb only where the hand closes on its contacts
+            (j == 0 || planner.closes()).then_some((climb, planner))
+        };
+        // as many threads as cores, each taking the next start left (in order)
+        let workers = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, ways.len());
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let mut done: Vec<(usize, Option<(Climb, Planner)>)> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..workers)
+                .map(|_| {
+                    scope.spawn(|| {
+                        let mut mine = Vec::new();
+                        loop {
+                            let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            if j >= ways.len() {
+                                break mine;
+                            }
+                            mine.push((j, climb_from(j)));
                         }
-                        let climb = planner.ascend(snap);
-                        // another start's climb only where the hand closes on its contacts
-                        (j == 0 || planner.closes()).then_some((climb, planner))
                     })
                 })
                 .collect();
             handles
                 .into_iter()
-                .filter_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
                 .collect()
         });
+        done.sort_by_key(|(j, _)| *j);
+        let climbs: Vec<(Climb, Planner)> = done.into_iter().filter_map(|(_, c)| c).collect();
         // the highest climb (the paper's grasp's, the first, kept whatever); of equal ones the
         // first
         let Some((climb, best)) = climbs.into_iter().reduce(|a, b| {
