@@ -136,15 +136,14 @@ impl Planner<'_> {
                 return None;
             }
             let climb = planner.ascend(snap);
-            // another start's climb only where the hand closes on its contacts
-            (j == 0 || planner.closes()).then_some((climb, planner))
+            Some((climb, planner))
         };
         // as many threads as cores, each taking the next start left (in order)
         let workers = std::thread::available_parallelism()
             .map_or(1, |n| n.get())
             .clamp(1, ways.len());
         let next = std::sync::atomic::AtomicUsize::new(0);
-        let mut done: Vec<(usize, Option<(Climb, Planner)>)> = std::thread::scope(|scope| {
+        let done: Vec<(usize, Option<(Climb, Planner)>)> = std::thread::scope(|scope| {
             let handles: Vec<_> = (0..workers)
                 .map(|_| {
                     scope.spawn(|| {
@@ -164,17 +163,27 @@ impl Planner<'_> {
                 .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
                 .collect()
         });
-        done.sort_by_key(|(j, _)| *j);
-        let climbs: Vec<(Climb, Planner)> = done.into_iter().filter_map(|(_, c)| c).collect();
-        // the highest climb (the paper's grasp's, the first, kept whatever); of equal ones the
-        // first
-        let Some((climb, best)) = climbs.into_iter().reduce(|a, b| {
-            if ranked(b.0.value) > ranked(a.0.value) {
-                b
+        // the highest climb, of equal ones the first, whose hand closes on its contacts as the
+        // trajectory will close it (the paper's grasp's, the first, kept whatever): asked
+        // highest first, so that only the climbs that could be the plan pay for the closing's
+        // search of palm turns (13 ms where it fails, on 4 of the bottle's 10 k_cm = 0 Q1 climbs)
+        let key = |c: &Climb| {
+            let v = ranked(c.value);
+            if v.is_nan() {
+                f64::NEG_INFINITY
             } else {
-                a
+                v
             }
-        }) else {
+        };
+        let mut climbs: Vec<(usize, Climb, Planner)> = done
+            .into_iter()
+            .filter_map(|(j, c)| c.map(|(climb, planner)| (j, climb, planner)))
+            .collect();
+        climbs.sort_by(|a, b| key(&b.1).total_cmp(&key(&a.1)).then(a.0.cmp(&b.0)));
+        let Some((_, climb, best)) = climbs
+            .into_iter()
+            .find(|(j, _, planner)| *j == 0 || planner.closes())
+        else {
             return 0;
         };
         *self = best;
