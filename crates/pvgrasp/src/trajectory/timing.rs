@@ -29,7 +29,7 @@ impl TrajectoryGenerator<'_> {
     }
 
     /// Times the approach samples and the closing samples (see the module docs).
-    pub(super) fn time(self, closing: Vec<TrajectorySample>) -> Trajectory {
+    pub(super) fn time(mut self, closing: Vec<TrajectorySample>) -> Trajectory {
         let du = 1.0 / self.params.samples_per_step.max(1) as f64;
         // each segment's own time: Δ, or what its samples' speeds need
         let segments = self.approach.last().map_or(0, |p| p.u.floor() as usize + 1);
@@ -54,28 +54,25 @@ impl TrajectoryGenerator<'_> {
             let w = spline::bspline_weights((u - j as f64).clamp(0.0, 1.0));
             w[0] * at(-1) + w[1] * at(0) + w[2] * at(1) + w[3] * at(2)
         };
-        let mut samples: Vec<TrajectorySample> = Vec::with_capacity(self.approach.len());
-        let mut t = 0.0;
-        for (k, p) in self.approach.iter().enumerate() {
-            if k > 0 {
-                let before = self.approach[k - 1].u;
-                t += (p.u - before) * 0.5 * (rate(before) + rate(p.u));
-            }
-            samples.push(TrajectorySample {
-                t,
-                ..p.sample.clone()
-            });
-        }
-        let step_time = own.iter().fold(self.params.step_time, |a, &b| a.max(b));
-        let held_from = self
+        // the first sample held in full, if any
+        let held = self
             .surface
             .as_ref()
             .filter(|_| self.params.hold_offset)
-            .and_then(|(_, from)| {
-                let full = from + 3.0;
-                let k = self.approach.iter().position(|p| p.u >= full)?;
-                Some(samples[k].t)
-            });
+            .and_then(|(_, from)| self.approach.iter().position(|p| p.u >= from + 3.0));
+        let mut samples: Vec<TrajectorySample> = Vec::with_capacity(self.approach.len());
+        let mut t = 0.0;
+        let mut before = None;
+        // the samples moved, not copied (a thousand or more, each a few vectors)
+        for p in std::mem::take(&mut self.approach) {
+            if let Some(b) = before {
+                t += (p.u - b) * 0.5 * (rate(b) + rate(p.u));
+            }
+            before = Some(p.u);
+            samples.push(TrajectorySample { t, ..p.sample });
+        }
+        let step_time = own.iter().fold(self.params.step_time, |a, &b| a.max(b));
+        let held_from = held.map(|k| samples[k].t);
         let closing_start = samples.last().map_or(0.0, |s| s.t);
         let dtau = 1.0 / closing.len().max(1) as f64;
         let joined: Vec<&TrajectorySample> = samples.last().into_iter().chain(&closing).collect();
