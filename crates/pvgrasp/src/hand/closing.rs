@@ -26,20 +26,74 @@ pub fn closing_palm(
 ) -> (Isometry3<f64>, f64) {
     let axis = Unit::new_normalize(palm.rotation * hand.approach_axis);
     let shift = |rotation| closing_shift(hand, fingers, palm, rotation, centres, joints);
-    let (mut best, mut worst) = shift(palm.rotation);
-    if worst > 1e-3 {
-        for k in (-8..=8).filter(|&k| k != 0) {
+    let first = shift(palm.rotation);
+    if first.1 <= 1e-3 {
+        return first;
+    }
+    let turned = |k: i32| {
+        let turn = UnitQuaternion::from_axis_angle(&axis, (2.5 * k as f64).to_radians());
+        shift(turn * palm.rotation)
+    };
+    // the turns in order, each kept where it reaches better, until one is within `enough`:
+    // the palm and residual, and whether the search ended there
+    let take = |found: &[(Isometry3<f64>, f64)]| {
+        let (mut best, mut worst) = first;
+        for &(moved, w) in found {
             if worst <= enough {
-                break;
+                return ((best, worst), true);
             }
-            let turn = UnitQuaternion::from_axis_angle(&axis, (2.5 * k as f64).to_radians());
-            let (moved, w) = shift(turn * palm.rotation);
             if w < worst - 1e-6 {
                 (best, worst) = (moved, w);
             }
         }
+        ((best, worst), worst <= enough)
+    };
+    let turns: Vec<i32> = (-8..=8).filter(|&k| k != 0).collect();
+    let found = turns_in_order(&turns, &turned, |done| take(done).1);
+    take(&found).0
+}
+
+/// `turned` of each of `turns`, in order, on a thread a core, each thread taking the next turn
+/// left, until the turns done so far in order `settle` the search: those done in order (all of
+/// them, or a run of them the search ends within). The same as one turn at a time, which the
+/// bottle's k_cm = 0 Q1 trajectory's closing made in 15 ms on one core, no turn within reach.
+fn turns_in_order(
+    turns: &[i32],
+    turned: &(dyn Fn(i32) -> (Isometry3<f64>, f64) + Sync),
+    settle: impl Fn(&[(Isometry3<f64>, f64)]) -> bool + Sync,
+) -> Vec<(Isometry3<f64>, f64)> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::{Mutex, OnceLock};
+    let width = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let done: Vec<OnceLock<(Isometry3<f64>, f64)>> =
+        turns.iter().map(|_| OnceLock::new()).collect();
+    // the run of turns done in order, from the first
+    let run =
+        || -> Vec<(Isometry3<f64>, f64)> { done.iter().map_while(|d| d.get().copied()).collect() };
+    let (next, stop, settling) = (AtomicUsize::new(0), AtomicBool::new(false), Mutex::new(()));
+    let work = || {
+        while !stop.load(Ordering::Acquire) {
+            let i = next.fetch_add(1, Ordering::AcqRel);
+            let Some(&k) = turns.get(i) else { break };
+            let _ = done[i].set(turned(k));
+            // one thread at a time looks whether the run so far settles it
+            let _guard = settling.lock().unwrap_or_else(|e| e.into_inner());
+            if settle(&run()) {
+                stop.store(true, Ordering::Release);
+            }
+        }
+    };
+    if width <= 1 {
+        work();
+    } else {
+        std::thread::scope(|scope| {
+            for _ in 1..width.min(turns.len()) {
+                scope.spawn(work);
+            }
+            work();
+        });
     }
-    (best, worst)
+    run()
 }
 
 /// The palm at `palm`'s origin with rotation `rotation`, moved against the fingers' mean
@@ -85,4 +139,56 @@ fn closing_shift(
         Isometry3::from_parts(Translation3::from(at), rotation),
         worst,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::turns_in_order;
+    use crate::rng::SplitMix64;
+    use nalgebra::{Isometry3, Translation3};
+
+    /// The turns done on a thread a core and taken in order end where one turn at a time ends,
+    /// on the same palm: residuals drawn at random, for limits from none reached to the first.
+    #[test]
+    fn turns_taken_in_order_on_threads_end_where_one_at_a_time_ends() {
+        let mut rng = SplitMix64::new(11);
+        for case in 0..200 {
+            let turns: Vec<i32> = (-8..=8).filter(|&k| k != 0).collect();
+            let residuals: Vec<f64> = turns.iter().map(|_| rng.next_f64() * 2e-3).collect();
+            let enough = [f64::NEG_INFINITY, 2e-4, 5e-4, 1e-3][case % 4];
+            let palm = |k: i32| {
+                Isometry3::from_parts(Translation3::new(k as f64, 0.0, 0.0), Default::default())
+            };
+            let turned = |k: i32| {
+                // a little work, so that the threads interleave
+                std::thread::sleep(std::time::Duration::from_micros(20));
+                (palm(k), residuals[(k + 8 - i32::from(k > 0)) as usize])
+            };
+            let scan = |found: &[(Isometry3<f64>, f64)]| {
+                let (mut best, mut worst) = (palm(0), 3e-3);
+                for &(m, w) in found {
+                    if worst <= enough {
+                        return ((best, worst), true);
+                    }
+                    if w < worst - 1e-6 {
+                        (best, worst) = (m, w);
+                    }
+                }
+                ((best, worst), worst <= enough)
+            };
+            // one turn at a time
+            let all: Vec<_> = turns.iter().map(|&k| turned(k)).collect();
+            let one_at_a_time = scan(&all).0;
+            let found = turns_in_order(&turns, &turned, |done| scan(done).1);
+            assert!(!found.is_empty() && found.len() <= turns.len());
+            assert_eq!(scan(&found).0, one_at_a_time, "case {case}");
+            if enough == f64::NEG_INFINITY {
+                assert_eq!(
+                    found.len(),
+                    turns.len(),
+                    "every turn is done without a limit"
+                );
+            }
+        }
+    }
 }
