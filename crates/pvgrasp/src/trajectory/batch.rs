@@ -4,7 +4,7 @@
 //! the shell round the surface at rest, `to_shell`) and its joints by IK warm-started from the
 //! sample before; only the palm is shared. So a batch of samples is made one finger at a time,
 //! each finger's samples in order from its own joints, and the fingers on threads of their own
-//! when the batch is large: the planner's climbs end by pushing the chosen climb's via points
+//! when the batch is large and the surface at rest held (every other stage has ended then): the planner's climbs end by pushing the chosen climb's via points
 //! all at once (55 of them, 440 samples, on the teddy's k_cm = 1 Q1 plan), which the generator
 //! made one sample at a time on one core (4.3 ms) after every other stage had ended. Each
 //! sample comes out the same, bit for bit, however the batch is split: a finger's arithmetic
@@ -26,8 +26,11 @@ pub(super) struct Queued {
     pub via: usize,
 }
 
-/// The batch size (samples) from which the fingers are made on threads of their own; below it,
-/// one after another (a thread costs tens of microseconds, a sample about 10 µs a finger).
+/// The batch size (samples) from which the fingers are made on threads of their own, once the
+/// surface at rest is held; below it, or while the surface forms, one after another (a thread
+/// costs tens of microseconds, a sample about 10 µs a finger; and while the surface forms the
+/// membrane's thread needs a core: with the fingers on threads of their own then, the teddy's
+/// k_cm = 1 Q1 plan came to rest 2 ms later and ended 6 ms later, medians of 7 runs).
 const THREADED_FROM: usize = 64;
 
 /// The batch size (samples) at which a push makes the samples queued (the planner's via points
@@ -135,27 +138,28 @@ impl TrajectoryGenerator<'_> {
         let palms: Vec<Isometry3<f64>> =
             batch.iter().map(|b| self.palm_at(b.segment, b.s)).collect();
         let n = self.fingers.len();
-        let paths: Vec<FingerPath> = if batch.len() >= THREADED_FROM && n > 1 {
-            let this = &*self;
-            let (batch, palms) = (&batch, &palms);
-            std::thread::scope(|scope| {
-                let others: Vec<_> = (1..n)
-                    .map(|i| scope.spawn(move || this.finger_path(i, batch, palms)))
-                    .collect();
-                let first = this.finger_path(0, batch, palms);
-                std::iter::once(first)
-                    .chain(
-                        others
-                            .into_iter()
-                            .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))),
-                    )
+        let paths: Vec<FingerPath> =
+            if batch.len() >= THREADED_FROM && n > 1 && self.surface.is_some() {
+                let this = &*self;
+                let (batch, palms) = (&batch, &palms);
+                std::thread::scope(|scope| {
+                    let others: Vec<_> = (1..n)
+                        .map(|i| scope.spawn(move || this.finger_path(i, batch, palms)))
+                        .collect();
+                    let first = this.finger_path(0, batch, palms);
+                    std::iter::once(first)
+                        .chain(
+                            others
+                                .into_iter()
+                                .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))),
+                        )
+                        .collect()
+                })
+            } else {
+                (0..n)
+                    .map(|i| self.finger_path(i, &batch, &palms))
                     .collect()
-            })
-        } else {
-            (0..n)
-                .map(|i| self.finger_path(i, &batch, &palms))
-                .collect()
-        };
+            };
         for (i, path) in paths.iter().enumerate() {
             self.max_residual = self.max_residual.max(path.worst);
             if let Some(q) = path.joints.last() {
