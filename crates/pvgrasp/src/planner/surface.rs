@@ -38,7 +38,7 @@ pub struct SurfaceQuery {
 impl SurfaceQuery {
     /// The queries on `snap`; `None` when its triangles do not make a mesh.
     pub fn new(snap: &Snapshot) -> Option<Self> {
-        Self::build(snap, std::sync::OnceLock::new())
+        Self::build(snap)
     }
 
     /// `new`, with the creases (`crease_angles`) found on a thread of their own while parry
@@ -48,7 +48,7 @@ impl SurfaceQuery {
     pub fn with_creases(snap: &Snapshot) -> Option<Self> {
         std::thread::scope(|scope| {
             let creases = scope.spawn(|| crease_angles(snap));
-            let query = Self::build(snap, std::sync::OnceLock::new());
+            let query = Self::build(snap);
             let creases = creases
                 .join()
                 .unwrap_or_else(|e| std::panic::resume_unwind(e));
@@ -58,7 +58,7 @@ impl SurfaceQuery {
         })
     }
 
-    fn build(snap: &Snapshot, creases: std::sync::OnceLock<Vec<f64>>) -> Option<Self> {
+    fn build(snap: &Snapshot) -> Option<Self> {
         let vertices = snap
             .positions
             .iter()
@@ -76,7 +76,7 @@ impl SurfaceQuery {
             at_points: (0..snap.positions.len())
                 .map(|_| std::sync::OnceLock::new())
                 .collect(),
-            creases,
+            creases: std::sync::OnceLock::new(),
         })
     }
 
