@@ -34,23 +34,29 @@ pub fn closing_palm(
         let turn = UnitQuaternion::from_axis_angle(&axis, (2.5 * k as f64).to_radians());
         shift(turn * palm.rotation)
     };
-    // the turns in order, each kept where it reaches better, until one is within `enough`:
-    // the palm and residual, and whether the search ended there
-    let take = |found: &[(Isometry3<f64>, f64)]| {
-        let (mut best, mut worst) = first;
-        for &(moved, w) in found {
-            if worst <= enough {
-                return ((best, worst), true);
-            }
-            if w < worst - 1e-6 {
-                (best, worst) = (moved, w);
-            }
-        }
-        ((best, worst), worst <= enough)
-    };
     let turns: Vec<i32> = (-8..=8).filter(|&k| k != 0).collect();
-    let found = turns_in_order(&turns, &turned, |done| take(done).1);
-    take(&found).0
+    let found = turns_in_order(&turns, &turned, |done| take_turns(first, done, enough).1);
+    take_turns(first, &found, enough).0
+}
+
+/// The turned palms `found` taken in order from `first` (a palm and its worst residual, m),
+/// each kept where it reaches better, until one is within `enough` (m): the palm and residual,
+/// and whether the search ends there.
+fn take_turns(
+    first: (Isometry3<f64>, f64),
+    found: &[(Isometry3<f64>, f64)],
+    enough: f64,
+) -> ((Isometry3<f64>, f64), bool) {
+    let (mut best, mut worst) = first;
+    for &(moved, w) in found {
+        if worst <= enough {
+            return ((best, worst), true);
+        }
+        if w < worst - 1e-6 {
+            (best, worst) = (moved, w);
+        }
+    }
+    ((best, worst), worst <= enough)
 }
 
 /// `turned` of each of `turns`, in order, on a thread a core, each thread taking the next turn
@@ -143,7 +149,7 @@ fn closing_shift(
 
 #[cfg(test)]
 mod tests {
-    use super::turns_in_order;
+    use super::{take_turns, turns_in_order};
     use crate::rng::SplitMix64;
     use nalgebra::{Isometry3, Translation3};
 
@@ -164,18 +170,7 @@ mod tests {
                 std::thread::sleep(std::time::Duration::from_micros(20));
                 (palm(k), residuals[(k + 8 - i32::from(k > 0)) as usize])
             };
-            let scan = |found: &[(Isometry3<f64>, f64)]| {
-                let (mut best, mut worst) = (palm(0), 3e-3);
-                for &(m, w) in found {
-                    if worst <= enough {
-                        return ((best, worst), true);
-                    }
-                    if w < worst - 1e-6 {
-                        (best, worst) = (m, w);
-                    }
-                }
-                ((best, worst), worst <= enough)
-            };
+            let scan = |found: &[(Isometry3<f64>, f64)]| take_turns((palm(0), 3e-3), found, enough);
             // one turn at a time
             let all: Vec<_> = turns.iter().map(|&k| turned(k)).collect();
             let one_at_a_time = scan(&all).0;
