@@ -136,14 +136,14 @@ impl Planner<'_> {
                 return None;
             }
             let climb = planner.ascend(snap);
-            Some((climb, planner))
+            Some((j, climb, planner))
         };
         // as many threads as cores, each taking the next start left (in order)
         let workers = std::thread::available_parallelism()
             .map_or(1, |n| n.get())
             .clamp(1, ways.len());
         let next = std::sync::atomic::AtomicUsize::new(0);
-        let done: Vec<(usize, Option<(Climb, Planner)>)> = std::thread::scope(|scope| {
+        let mut climbs: Vec<(usize, Climb, Planner)> = std::thread::scope(|scope| {
             let handles: Vec<_> = (0..workers)
                 .map(|_| {
                     scope.spawn(|| {
@@ -153,7 +153,7 @@ impl Planner<'_> {
                             if j >= ways.len() {
                                 break mine;
                             }
-                            mine.push((j, climb_from(j)));
+                            mine.extend(climb_from(j));
                         }
                     })
                 })
@@ -175,10 +175,6 @@ impl Planner<'_> {
                 v
             }
         };
-        let mut climbs: Vec<(usize, Climb, Planner)> = done
-            .into_iter()
-            .filter_map(|(j, c)| c.map(|(climb, planner)| (j, climb, planner)))
-            .collect();
         climbs.sort_by(|a, b| key(&b.1).total_cmp(&key(&a.1)).then(a.0.cmp(&b.0)));
         let Some((_, climb, best)) = climbs
             .into_iter()

@@ -4,16 +4,16 @@
 //! the shell round the surface at rest, `to_shell`) and its joints by IK warm-started from the
 //! sample before; only the palm is shared. So a batch of samples is made one finger at a time,
 //! each finger's samples in order from its own joints, and the fingers on threads of their own
-//! when the batch is large and the surface at rest held (every other stage has ended then): the planner's climbs end by pushing the chosen climb's via points
-//! all at once (55 of them, 440 samples, on the teddy's k_cm = 1 Q1 plan), which the generator
-//! made one sample at a time on one core (4.3 ms) after every other stage had ended. Each
-//! sample comes out the same, bit for bit, however the batch is split: a finger's arithmetic
-//! is the same, in the same order.
+//! when the batch is large and the surface at rest held (every other stage has ended then): the
+//! planner's climbs end by pushing the chosen climb's via points all at once (55 of them, 440
+//! samples, on the teddy's k_cm = 1 Q1 plan), which the generator made one sample at a time on
+//! one core (4.3 ms) after every other stage had ended. Each sample comes out the same, bit for
+//! bit, however the batch is split: a finger's arithmetic is the same, in the same order.
 
 use super::follow::follow;
 use super::spline::{bspline, bspline_rotation};
 use super::{Pending, TrajectoryGenerator, TrajectorySample, REACH};
-use crate::hand::IkOptions;
+use crate::hand::{IkOptions, IkSolution};
 use crate::Vec3;
 use nalgebra::{DVector, Isometry3, Translation3};
 
@@ -47,14 +47,24 @@ struct FingerPath {
 }
 
 impl TrajectoryGenerator<'_> {
-    /// The IK options of every sample (from the previous sample, see `follow`).
-    pub(super) fn sample_ik() -> IkOptions {
-        IkOptions {
+    /// Finger `f`'s IK (a hand index) to the fingertip centre `centre` (m, world frame) with
+    /// the palm at `palm` (palm → world), from `previous`, the sample before's joints (see
+    /// `follow`): every sample's, on the approach and in the closing.
+    pub(super) fn follow_centre(
+        &self,
+        f: usize,
+        palm: &Isometry3<f64>,
+        centre: &Vec3,
+        previous: &DVector<f64>,
+    ) -> IkSolution {
+        let ik = IkOptions {
             restarts: 2,
             max_step: 0.05,
             tolerance: 1e-4,
             ..IkOptions::default()
-        }
+        };
+        let local = (palm.inverse() * nalgebra::Point3::from(*centre)).coords;
+        follow(&self.hand.fingers[f].chain, &local, previous, &ik, REACH)
     }
 
     /// The palm (palm → world) at `s` of segment `segment`: the smoothed palm poses' spline.
@@ -105,8 +115,6 @@ impl TrajectoryGenerator<'_> {
     /// Finger `i`'s samples at `batch` (palms `palms`), from its present joints.
     fn finger_path(&self, i: usize, batch: &[Queued], palms: &[Isometry3<f64>]) -> FingerPath {
         let f = self.fingers[i];
-        let chain = &self.hand.fingers[f].chain;
-        let ik = Self::sample_ik();
         let mut q = self.joints[f].clone();
         let mut path = FingerPath {
             normals: Vec::with_capacity(batch.len()),
@@ -117,8 +125,7 @@ impl TrajectoryGenerator<'_> {
         for (b, palm) in batch.iter().zip(palms) {
             let (normal, point) = self.finger_at(b.segment, b.s, i);
             let centre = point + normal * self.hand.fingertip_radius;
-            let local = (palm.inverse() * nalgebra::Point3::from(centre)).coords;
-            let sol = follow(chain, &local, &q, &ik, REACH);
+            let sol = self.follow_centre(f, palm, &centre, &q);
             path.worst = path.worst.max(sol.residual);
             q = sol.q;
             path.normals.push(normal);

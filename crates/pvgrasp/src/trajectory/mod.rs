@@ -56,7 +56,6 @@ mod timing;
 use crate::hand::{closing_palm, fingertip_centres, Hand};
 use crate::planner::{Grasp, SurfaceQuery};
 use crate::Vec3;
-use follow::follow;
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion};
 use spline::quintic;
 use std::sync::Arc;
@@ -350,15 +349,18 @@ impl<'h> TrajectoryGenerator<'h> {
         for g in grasps {
             self.add_via(&g.contacts, &g.normals, &g.palm);
         }
-        if self.queued.len() >= batch::FLUSH_AT {
-            self.flush();
-        }
+        self.flush_if_due();
     }
 
     /// Takes a via point given as contacts (m) with outward normals, in contact order, and the
     /// palm (palm → world): the hand preshape, before the planner's first grasp.
     pub fn push_pose(&mut self, contacts: &[Vec3], normals: &[Vec3], palm: &Isometry3<f64>) {
         self.add_via(contacts, normals, palm);
+        self.flush_if_due();
+    }
+
+    /// Makes the samples queued once there are `batch::FLUSH_AT` of them.
+    fn flush_if_due(&mut self) {
         if self.queued.len() >= batch::FLUSH_AT {
             self.flush();
         }
@@ -527,14 +529,11 @@ impl<'h> TrajectoryGenerator<'h> {
         palm: Isometry3<f64>,
     ) -> TrajectorySample {
         // from the previous sample (see `follow`), the first from the joints given
-        let ik = Self::sample_ik();
         let centres = self.centres(&points, &normals);
-        let to_palm = palm.inverse();
         let mut worst: f64 = 0.0;
-        for (&f, centre) in self.fingers.iter().zip(&centres) {
-            let chain = &self.hand.fingers[f].chain;
-            let local = (to_palm * nalgebra::Point3::from(*centre)).coords;
-            let sol = follow(chain, &local, &self.joints[f], &ik, REACH);
+        for (k, centre) in centres.iter().enumerate() {
+            let f = self.fingers[k];
+            let sol = self.follow_centre(f, &palm, centre, &self.joints[f]);
             worst = worst.max(sol.residual);
             self.joints[f] = sol.q;
         }
