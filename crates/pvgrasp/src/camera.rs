@@ -114,7 +114,14 @@ impl Intrinsics {
         if p.z <= 1e-12 {
             return None;
         }
-        let (x, y) = self.distortion.distort(p.x / p.z, p.y / p.z);
+        let (x, y) = (p.x / p.z, p.y / p.z);
+        // an ideal pinhole's distortion is the identity, to the bit (the membrane projects
+        // every point of every sweep: without the polynomial it comes to rest 10% sooner)
+        let (x, y) = if self.distortion.is_zero() {
+            (x, y)
+        } else {
+            self.distortion.distort(x, y)
+        };
         Some(Point2::new(self.fx * x + self.cx, self.fy * y + self.cy))
     }
 
@@ -274,6 +281,25 @@ mod tests {
 
     fn intrinsics() -> Intrinsics {
         Intrinsics::from_vertical_fov(1280, 960, 40f64.to_radians())
+    }
+
+    /// The ideal pinhole's shortcut (no distortion polynomial) gives the pixels the
+    /// polynomial with zero coefficients gives, to the bit.
+    #[test]
+    fn an_ideal_pinhole_projects_as_its_zero_polynomial_does() {
+        let i = intrinsics();
+        let mut rng = crate::rng::SplitMix64::new(8);
+        for _ in 0..10_000 {
+            let p = Vec3::new(
+                rng.next_f64() - 0.5,
+                rng.next_f64() - 0.5,
+                rng.next_f64() * 2.0 + 1e-3,
+            );
+            let (x, y) = i.distortion.distort(p.x / p.z, p.y / p.z);
+            let uv = i.project_camera_point(&p).unwrap();
+            assert_eq!(uv.x.to_bits(), (i.fx * x + i.cx).to_bits());
+            assert_eq!(uv.y.to_bits(), (i.fy * y + i.cy).to_bits());
+        }
     }
 
     #[test]

@@ -22,6 +22,12 @@ use std::sync::OnceLock;
 /// window the distance to the window stands in, plus the margin.
 struct HullView {
     camera: Camera,
+    /// The camera's world-to-camera rotation R as a matrix: the membrane projects every point
+    /// of every sweep, and R x as a matrix is 15 operations against the unit quaternion's 30
+    /// (the membrane to rest 11% faster, `cargo bench --bench reconstruction`). The two round
+    /// differently in the last bits, which moves a projection across a pixel's edge only
+    /// within some 1e-13 px of it: the teddy's and the bottle's plans were the same to the byte.
+    world_to_camera: nalgebra::Matrix3<f64>,
     width: usize,
     height: usize,
     /// The window: first column and row, width and height (px).
@@ -69,6 +75,11 @@ impl HullView {
         );
         Self {
             camera,
+            world_to_camera: camera
+                .world_to_camera
+                .rotation
+                .to_rotation_matrix()
+                .into_inner(),
             width: w as usize,
             height: h as usize,
             window,
@@ -92,7 +103,7 @@ impl HullView {
     /// the projection outside it, `None` outside the image (or behind the camera).
     #[inline]
     fn pixel(&self, p: &Vec3) -> Option<(Result<usize, Point>, f64)> {
-        let pc = self.camera.to_camera(p);
+        let pc = self.world_to_camera * p + self.camera.world_to_camera.translation.vector;
         let uv = self.camera.intrinsics.project_camera_point(&pc)?;
         if !(uv.x >= 0.0 && uv.y >= 0.0) {
             return None;

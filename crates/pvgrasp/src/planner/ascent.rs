@@ -119,7 +119,8 @@ use crate::hand::fingers_collide;
 use crate::membrane::{Grid, Snapshot};
 use crate::quality::hull::convex_hull;
 use crate::quality::{
-    bound_directions, cone_wrenches, signed_epsilon, ContactSupport, Cuts, Measure, QualityOptions,
+    bound_directions, cone_wrenches, signed_epsilon, ContactSupport, Cuts, EpsilonMemo, Measure,
+    QualityOptions,
 };
 use crate::Vec3;
 
@@ -323,8 +324,9 @@ pub(crate) fn stage_moves(
 impl Planner<'_> {
     /// The ascent (see the module documentation) from the last grasp of the history, on
     /// `snap`, the surface at rest, each move's grasp pushed on the history; its via points
-    /// are left to `lay_trail`, for the climb chosen.
-    pub(super) fn ascend(&mut self, snap: &Snapshot) -> Climb {
+    /// are left to `lay_trail`, for the climb chosen. `measured` keeps the exact ε of its
+    /// trials for the other climbs on `snap` (`quality::EpsilonMemo`).
+    pub(super) fn ascend(&mut self, snap: &Snapshot, measured: &EpsilonMemo) -> Climb {
         let ascent = self.params.ascent;
         let Some(measure) = ascent.measure else {
             return Climb::none();
@@ -472,9 +474,14 @@ impl Planner<'_> {
                 let (contacts, normals) = moved_to(m);
                 let penalty = penalty_moved(m);
                 if bounded {
-                    wrenches(&contacts, &normals)
-                        .ok()
-                        .and_then(|w| cuts.borrow_mut().epsilon_above(&w, floor + penalty))
+                    measured
+                        .epsilon_above(
+                            &contacts,
+                            &normals,
+                            floor + penalty,
+                            &mut cuts.borrow_mut(),
+                            || wrenches(&contacts, &normals),
+                        )
                         .unwrap_or(f64::NEG_INFINITY)
                         - penalty
                 } else {

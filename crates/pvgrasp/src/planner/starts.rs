@@ -18,7 +18,10 @@
 //! constraints the climb keeps (near c_m with k_cm > 0, within `max_plane_tilt` of the preshape's;
 //! or no farther than the paper's grasp). The starts are climbed on as many threads as there are
 //! cores, each thread taking the next start left in order (a thread per start, 8–10 of them on
-//! two cores, made the teddy's k_cm = 0 Q3 plan about 6 ms slower, in 85 ms); the grasp
+//! two cores, made the teddy's k_cm = 0 Q3 plan about 6 ms slower, in 85 ms), and share what
+//! their hulls showed (`quality::EpsilonMemo`: climbs that end at one grasp measure the same
+//! trials round it; the teddy's k_cm = 1 Q3 plan 62.6 → 56.1 ms, k_cm = 0 77.6 → 75.6 ms,
+//! medians of seven, the same plans); the grasp
 //! of the highest climb is the plan, and its trajectory follows the way to its start and then its
 //! climb. `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one climb from the
 //! paper's grasp.
@@ -37,6 +40,7 @@ use super::trail::Climb;
 use super::{fingertip_clears_table, Grasp, Planner};
 use crate::hand::{closing_palm, fingertip_centres};
 use crate::membrane::Snapshot;
+use crate::quality::EpsilonMemo;
 use crate::Vec3;
 use nalgebra::{Unit, UnitQuaternion};
 
@@ -121,7 +125,7 @@ impl Planner<'_> {
         debug_assert_eq!(ways.len(), 1 + ascent.other_starts(k_cm));
         if ascent.measure.is_none() || ways.len() == 1 {
             // one start: the climb from the paper's grasp, here
-            let climb = self.ascend(snap);
+            let climb = self.ascend(snap, &EpsilonMemo::default());
             self.lay_trail(snap, &climb.trail);
             return climb.moves;
         }
@@ -129,13 +133,15 @@ impl Planner<'_> {
         // `eval`'s objects) may hold every worker of the pool blocked on a planner's thread
         let origin: &Planner = self;
         let paper = &paper;
+        // the climbs' exact ε, for the others (several climbs end at one grasp)
+        let measured = EpsilonMemo::default();
         let climb_from = |j: usize| {
             let way = ways[j];
             let mut planner = origin.clone();
             if j > 0 && !planner.slide(snap, paper, way) {
                 return None;
             }
-            let climb = planner.ascend(snap);
+            let climb = planner.ascend(snap, &measured);
             Some((j, climb, planner))
         };
         // as many threads as cores, each taking the next start left (in order)

@@ -21,7 +21,9 @@
 //! unchanged by every rigid motion.
 
 pub mod hull;
+mod memo;
 mod support;
+pub use memo::EpsilonMemo;
 use support::dot6;
 pub use support::{ContactSupport, Cuts};
 
