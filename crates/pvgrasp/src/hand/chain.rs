@@ -257,16 +257,28 @@ impl Chain {
     /// joint at a limit that the step would push beyond is held there and the step is solved
     /// again without it). The best solution found is returned, `reached` or not.
     pub fn inverse(&self, target: &Vec3, start: &DVector<f64>, opts: &IkOptions) -> IkSolution {
+        Buffers::lend(self, |buffers| {
+            self.inverse_on(target, start, opts, buffers)
+        })
+    }
+
+    /// `inverse` on `buffers`.
+    fn inverse_on(
+        &self,
+        target: &Vec3,
+        start: &DVector<f64>,
+        opts: &IkOptions,
+        buffers: &mut Buffers,
+    ) -> IkSolution {
         let mut rng = SplitMix64::new(0x1c0f_fee5);
         let mut best: Option<IkSolution> = None;
-        let mut buffers = Buffers::new(self);
         for attempt in 0..=opts.restarts {
             let q0 = match attempt {
                 0 => self.clamp(start),
                 1 => self.mid_range(),
                 _ => self.random_configuration(&mut rng),
             };
-            let s = self.descend(target, q0, opts, &mut buffers);
+            let s = self.descend(target, q0, opts, buffers);
             let better = best.as_ref().is_none_or(|b| s.residual < b.residual);
             if better {
                 let done = s.reached;
@@ -379,7 +391,28 @@ struct Buffers {
     qp: BoxQp,
 }
 
+thread_local! {
+    /// Each thread's IK buffers, for any number of joints: the planner and the trajectory
+    /// solve thousands of IKs a plan (5,700 on the teddy's k_cm = 1 Q1 plan), most of one or
+    /// two iterations, and buffers made afresh made some fifteen allocations a solve.
+    static LENT: std::cell::RefCell<Vec<Buffers>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 impl Buffers {
+    /// Runs `f` on buffers for `chain`'s joints, this thread's if it has some free (every
+    /// buffer is written before it is read: the answers are the same to the bit).
+    fn lend<R>(chain: &Chain, f: impl FnOnce(&mut Buffers) -> R) -> R {
+        let n = chain.dof();
+        let kept = LENT.with_borrow_mut(|lent| {
+            let i = lent.iter().position(|b| b.g.len() == n)?;
+            Some(lent.swap_remove(i))
+        });
+        let mut buffers = kept.unwrap_or_else(|| Buffers::new(chain));
+        let out = f(&mut buffers);
+        LENT.with_borrow_mut(|lent| lent.push(buffers));
+        out
+    }
+
     fn new(chain: &Chain) -> Self {
         let n = chain.dof();
         Self {

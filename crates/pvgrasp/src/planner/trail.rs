@@ -3,7 +3,7 @@
 //! is the same with or without them, and the starts' other climbs need none.
 
 use super::ascent::TRAIL_SPACING;
-use super::{Grasp, Planner};
+use super::{Grasp, Planner, SurfaceQuery};
 use crate::membrane::Snapshot;
 
 /// A climb: the moves made, the value climbed to (the measure less the crease penalty; −∞
@@ -38,26 +38,78 @@ impl Planner<'_> {
         if trail.is_empty() {
             return;
         }
-        let kept = (
-            self.points.clone(),
-            self.palm_offset,
-            self.rotation,
-            self.joints.clone(),
-        );
         let old = std::mem::take(&mut self.history);
-        let mut next = 0;
-        for (at, moved) in trail {
-            self.history.extend_from_slice(&old[next..*at]);
-            next = *at;
-            let (from, to) = (&old[at - 1], &old[*at]);
-            let longest = moved
-                .iter()
-                .map(|&i| (to.contacts[i] - from.contacts[i]).norm())
-                .fold(0.0, f64::max);
-            let parts = (longest / TRAIL_SPACING).floor() as usize;
-            self.points.clone_from(&to.points);
-            self.restore(from);
-            for s in 1..parts {
+        // each move's via points, on threads: a move's are a chain of IKs from the grasp
+        // before it, the moves' apart (the hand restored at each), so any thread makes them
+        // the same (the teddy's k_cm = 1 Q1 climb: 55 via points, 1.5 ms on one core, when
+        // every other stage has ended)
+        let origin: &Planner = self;
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let workers = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .clamp(1, trail.len());
+        let lay = |planner: &mut Planner, m: usize| {
+            let (at, moved) = &trail[m];
+            planner.vias_of_move(snap, &q, (&old[at - 1], &old[*at]), moved)
+        };
+        let mut vias: Vec<(usize, Vec<Grasp>)> = if workers == 1 {
+            let mut planner = origin.clone();
+            (0..trail.len())
+                .map(|m| (m, lay(&mut planner, m)))
+                .collect()
+        } else {
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = (0..workers)
+                    .map(|_| {
+                        scope.spawn(|| {
+                            let mut planner = origin.clone();
+                            let mut mine = Vec::new();
+                            loop {
+                                let m = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                                if m >= trail.len() {
+                                    break mine;
+                                }
+                                mine.push((m, lay(&mut planner, m)));
+                            }
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                    .collect()
+            })
+        };
+        vias.sort_by_key(|(m, _)| *m);
+        let mut start = 0;
+        for ((at, _), (_, via)) in trail.iter().zip(vias) {
+            self.history.extend_from_slice(&old[start..*at]);
+            self.history.extend(via);
+            start = *at;
+        }
+        self.history.extend_from_slice(&old[start..]);
+    }
+
+    /// The via points of the move `from` → `to` of the contacts `moved`: every
+    /// `TRAIL_SPACING` along the contact that moves farther, projected on the surface at rest
+    /// `q`, each the IK from the one before (from `from`'s hand). Leaves the planner's hand as
+    /// the last via point's.
+    fn vias_of_move(
+        &mut self,
+        snap: &Snapshot,
+        q: &SurfaceQuery,
+        (from, to): (&Grasp, &Grasp),
+        moved: &[usize],
+    ) -> Vec<Grasp> {
+        let longest = moved
+            .iter()
+            .map(|&i| (to.contacts[i] - from.contacts[i]).norm())
+            .fold(0.0, f64::max);
+        let parts = (longest / TRAIL_SPACING).floor() as usize;
+        self.points.clone_from(&to.points);
+        self.restore(from);
+        (1..parts)
+            .map(|s| {
                 let t = s as f64 / parts as f64;
                 let (mut contacts, mut normals) = (from.contacts.clone(), from.normals.clone());
                 for &i in moved {
@@ -66,13 +118,11 @@ impl Planner<'_> {
                     (contacts[i], normals[i]) = (on.point, on.normal);
                 }
                 let via = self.evaluate_at(snap, contacts, normals);
-                self.history.push(Grasp {
+                Grasp {
                     iteration: to.iteration,
                     ..via
-                });
-            }
-        }
-        self.history.extend_from_slice(&old[next..]);
-        (self.points, self.palm_offset, self.rotation, self.joints) = kept;
+                }
+            })
+            .collect()
     }
 }
