@@ -87,6 +87,8 @@ pub struct IkSolution {
     pub q: DVector<f64>,
     /// Distance from the reached fingertip centre to the target (m).
     pub residual: f64,
+    /// The fingertip centre reached (m, palm frame): `Chain::fingertip` of `q`, to the bit.
+    pub fingertip: Vec3,
     /// Whether the residual is within the tolerance asked for.
     pub reached: bool,
     pub iterations: usize,
@@ -326,6 +328,7 @@ impl Chain {
                 return IkSolution {
                     q,
                     residual,
+                    fingertip: p,
                     reached: residual <= opts.tolerance,
                     iterations: it,
                 };
@@ -370,6 +373,7 @@ impl Chain {
         IkSolution {
             reached: residual <= opts.tolerance,
             residual,
+            fingertip: p,
             q,
             iterations: opts.max_iterations,
         }

@@ -166,7 +166,7 @@ impl Hand {
             let local = (to_palm * nalgebra::Point3::from(*target)).coords;
             let sol = chain.inverse(&local, &joints[f], ik);
             worst = worst.max(sol.residual);
-            short.push(palm.rotation * (chain.fingertip(&sol.q) - local));
+            short.push(palm.rotation * (sol.fingertip - local));
             joints[f] = sol.q;
         }
         (worst, short)

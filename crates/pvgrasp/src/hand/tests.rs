@@ -146,6 +146,9 @@ pub(crate) fn check_kinematics(h: &Hand, n: usize) {
                 );
             }
             worst = worst.max((c.fingertip(&s.q) - target).norm());
+            // the fingertip the solution reports is its joints' to the bit
+            assert_eq!(s.fingertip, c.fingertip(&s.q), "{}", finger.name);
+            assert_eq!(s.residual, (target - s.fingertip).norm(), "{}", finger.name);
         }
         assert!(worst < 1e-4, "{}: worst round trip {worst} m", finger.name);
         eprintln!("{} finger {f}: worst round trip {:.2e} m", h.name, worst);
