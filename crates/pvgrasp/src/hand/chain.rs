@@ -158,6 +158,13 @@ impl Chain {
     /// `frames` into `frames` (cleared first; no allocation once it has the room).
     fn frames_into(&self, q: &[f64], frames: &mut Vec<Isometry3<f64>>) -> Isometry3<f64> {
         frames.clear();
+        self.compose(q, |t| frames.push(*t))
+    }
+
+    /// The fingertip frame at `q`, each joint's frame after its motion given to `each` on the
+    /// way (the same arithmetic for `frames` and `fingertip`).
+    #[inline]
+    fn compose(&self, q: &[f64], mut each: impl FnMut(&Isometry3<f64>)) -> Isometry3<f64> {
         let mut t = Isometry3::identity();
         for j in &self.joints {
             let v = Self::joint_position(j, q);
@@ -172,14 +179,14 @@ impl Chain {
                     UnitQuaternion::identity(),
                 ),
             };
-            frames.push(t);
+            each(&t);
         }
         t * self.tip
     }
 
-    /// The fingertip centre (m, palm frame).
+    /// The fingertip centre (m, palm frame), without keeping the joints' frames.
     pub fn fingertip(&self, q: &DVector<f64>) -> Vec3 {
-        self.frames(q).1.translation.vector
+        self.compose(q.as_slice(), |_| {}).translation.vector
     }
 
     /// The fingertip centre and the position Jacobian ∂p/∂q (3 × dof; m/rad or m/m).

@@ -28,10 +28,11 @@ pub(super) struct Queued {
 
 /// The batch size (samples) from which the fingers are made on threads of their own, once the
 /// surface at rest is held; below it, or while the surface forms, one after another (a thread
-/// costs tens of microseconds, a sample about 10 µs a finger; and while the surface forms the
-/// membrane's thread needs a core: with the fingers on threads of their own then, the teddy's
-/// k_cm = 1 Q1 plan came to rest 2 ms later and ended 6 ms later, medians of 7 runs).
-const THREADED_FROM: usize = 64;
+/// costs tens of microseconds, a sample about 10 µs a finger, so that the final segments' 25
+/// samples gain too; and while the surface forms the membrane's thread needs a core: with the
+/// fingers on threads of their own then, the teddy's k_cm = 1 Q1 plan came to rest 2 ms later
+/// and ended 6 ms later, medians of 7 runs).
+const THREADED_FROM: usize = 16;
 
 /// The batch size (samples) at which a push makes the samples queued (the planner's via points
 /// come one at a time while the surface forms).

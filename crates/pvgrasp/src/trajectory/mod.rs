@@ -447,9 +447,25 @@ impl<'h> TrajectoryGenerator<'h> {
             let bridged =
                 closing::bridge_flips(hand, fingers, &surface, clearance, &mut self.approach);
             if rejoined + bridged > 0 {
-                // the IK's misses where a finger flipped are not the motion's
-                let approach = self.approach.iter().map(|p| &p.sample);
-                self.max_residual = self.residual(approach.chain(&closing));
+                // the IK's misses where a finger flipped are not the motion's (measured on a
+                // thread per core: every other stage has ended, and on the teddy's k_cm = 0 Q2
+                // plan this is 1,500 samples' forward kinematics)
+                let samples: Vec<&TrajectorySample> = (self.approach.iter().map(|p| &p.sample))
+                    .chain(&closing)
+                    .collect();
+                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                let this = &self;
+                let worst = std::thread::scope(|scope| {
+                    let parts: Vec<_> = samples
+                        .chunks(samples.len().div_ceil(cores).max(1))
+                        .map(|part| scope.spawn(move || this.residual(part.iter().copied())))
+                        .collect();
+                    parts
+                        .into_iter()
+                        .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                        .fold(0.0, f64::max)
+                });
+                self.max_residual = worst;
             }
         }
         self.time(closing)
