@@ -29,6 +29,7 @@
 pub mod acquisition;
 pub mod camera;
 pub mod capture;
+mod cores;
 pub mod fidelity;
 pub mod glb;
 pub mod global;

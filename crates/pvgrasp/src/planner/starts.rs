@@ -129,8 +129,6 @@ impl Planner<'_> {
             self.lay_trail(snap, &climb.trail);
             return climb.moves;
         }
-        // on threads of their own, not on rayon's pool: the parallel pipeline (and
-        // `eval`'s objects) may hold every worker of the pool blocked on a planner's thread
         let origin: &Planner = self;
         let paper = &paper;
         // the climbs' exact ε, for the others (several climbs end at one grasp)
@@ -144,31 +142,13 @@ impl Planner<'_> {
             let climb = planner.ascend(snap, &measured);
             Some((j, climb, planner))
         };
-        // as many threads as cores, each taking the next start left (in order)
-        let workers = std::thread::available_parallelism()
-            .map_or(1, |n| n.get())
-            .clamp(1, ways.len());
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let mut climbs: Vec<(usize, Climb, Planner)> = std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..workers)
-                .map(|_| {
-                    scope.spawn(|| {
-                        let mut mine = Vec::new();
-                        loop {
-                            let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                            if j >= ways.len() {
-                                break mine;
-                            }
-                            mine.extend(climb_from(j));
-                        }
-                    })
-                })
-                .collect();
-            handles
+        // as many threads as cores, each taking the next start left (in order; not on rayon's
+        // pool, `cores`)
+        let mut climbs: Vec<(usize, Climb, Planner)> =
+            crate::cores::each_on_cores(ways.len(), || (), |_, j| climb_from(j))
                 .into_iter()
-                .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                .collect()
-        });
+                .flatten()
+                .collect();
         // the highest climb, of equal ones the first, whose hand closes on its contacts as the
         // trajectory will close it (the paper's grasp's, the first, kept whatever): asked
         // highest first, so that only the climbs that could be the plan pay for the closing's

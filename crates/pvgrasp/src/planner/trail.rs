@@ -44,45 +44,16 @@ impl Planner<'_> {
         // the same (the teddy's k_cm = 1 Q1 climb: 55 via points, 1.5 ms on one core, when
         // every other stage has ended)
         let origin: &Planner = self;
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let workers = std::thread::available_parallelism()
-            .map_or(1, |n| n.get())
-            .clamp(1, trail.len());
-        let lay = |planner: &mut Planner, m: usize| {
-            let (at, moved) = &trail[m];
-            planner.vias_of_move(snap, &q, (&old[at - 1], &old[*at]), moved)
-        };
-        let mut vias: Vec<(usize, Vec<Grasp>)> = if workers == 1 {
-            let mut planner = origin.clone();
-            (0..trail.len())
-                .map(|m| (m, lay(&mut planner, m)))
-                .collect()
-        } else {
-            std::thread::scope(|scope| {
-                let handles: Vec<_> = (0..workers)
-                    .map(|_| {
-                        scope.spawn(|| {
-                            let mut planner = origin.clone();
-                            let mut mine = Vec::new();
-                            loop {
-                                let m = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                                if m >= trail.len() {
-                                    break mine;
-                                }
-                                mine.push((m, lay(&mut planner, m)));
-                            }
-                        })
-                    })
-                    .collect();
-                handles
-                    .into_iter()
-                    .flat_map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                    .collect()
-            })
-        };
-        vias.sort_by_key(|(m, _)| *m);
+        let vias = crate::cores::each_on_cores(
+            trail.len(),
+            || origin.clone(),
+            |planner, m| {
+                let (at, moved) = &trail[m];
+                planner.vias_of_move(snap, &q, (&old[at - 1], &old[*at]), moved)
+            },
+        );
         let mut start = 0;
-        for ((at, _), (_, via)) in trail.iter().zip(vias) {
+        for ((at, _), via) in trail.iter().zip(vias) {
             self.history.extend_from_slice(&old[start..*at]);
             self.history.extend(via);
             start = *at;

@@ -1,7 +1,8 @@
 //! What is known of the ε of grasps already measured, shared by searches that meet the same
 //! grasps: the ascent's climbs from every start on one surface (`planner::starts`), of which
 //! several end at one grasp and measure the same trials round it again (on the teddy's
-//! k_cm = 1 Q3 climbs, 378 of 824 hulls, 12 of 40 ms; `cargo run --release -- demo`).
+//! k_cm = 1 Q3 climbs, 378 of 824 hulls, 12 of 40 ms, counted with temporary counters in `plan`
+//! of `demo`'s teddy views).
 //!
 //! A grasp is known by the bits of its contacts and normals (the cone wrenches are made from
 //! them alone, about one centre of mass with one ρ and one friction model: one memo serves
