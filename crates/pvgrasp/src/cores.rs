@@ -1,5 +1,6 @@
 //! Work shared out on a thread per core, each thread taking the next item left in order: the
-//! planner's climbs from its starts and the chosen climb's via points, move by move.
+//! planner's climbs from its starts, the chosen climb's via points move by move, the closing
+//! palm's turns, and the trajectory's residual measured again after a bridged flip.
 //!
 //! On threads of their own, not on rayon's pool: the parallel pipeline (and `eval`'s objects)
 //! may hold every worker of the pool blocked on a planner's thread, and a parallel iterator

@@ -68,37 +68,30 @@ fn turns_in_order(
     turned: &(dyn Fn(i32) -> (Isometry3<f64>, f64) + Sync),
     settle: impl Fn(&[(Isometry3<f64>, f64)]) -> bool + Sync,
 ) -> Vec<(Isometry3<f64>, f64)> {
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::{Mutex, OnceLock};
-    let width = std::thread::available_parallelism().map_or(1, |n| n.get());
     let done: Vec<OnceLock<(Isometry3<f64>, f64)>> =
         turns.iter().map(|_| OnceLock::new()).collect();
     // the run of turns done in order, from the first
     let run =
         || -> Vec<(Isometry3<f64>, f64)> { done.iter().map_while(|d| d.get().copied()).collect() };
-    let (next, stop, settling) = (AtomicUsize::new(0), AtomicBool::new(false), Mutex::new(()));
-    let work = || {
-        while !stop.load(Ordering::Acquire) {
-            let i = next.fetch_add(1, Ordering::AcqRel);
-            let Some(&k) = turns.get(i) else { break };
-            let _ = done[i].set(turned(k));
+    let (stop, settling) = (AtomicBool::new(false), Mutex::new(()));
+    crate::cores::each_on_cores(
+        turns.len(),
+        || (),
+        |_, i| {
+            // the turns left once the search is settled are passed over
+            if stop.load(Ordering::Acquire) {
+                return;
+            }
+            let _ = done[i].set(turned(turns[i]));
             // one thread at a time looks whether the run so far settles it
             let _guard = settling.lock().unwrap_or_else(|e| e.into_inner());
             if settle(&run()) {
                 stop.store(true, Ordering::Release);
             }
-        }
-    };
-    if width <= 1 {
-        work();
-    } else {
-        std::thread::scope(|scope| {
-            for _ in 1..width.min(turns.len()) {
-                scope.spawn(work);
-            }
-            work();
-        });
-    }
+        },
+    );
     run()
 }
 

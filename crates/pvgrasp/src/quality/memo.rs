@@ -26,6 +26,17 @@ enum Known {
     AtMost(f64),
 }
 
+impl Known {
+    /// What this and `learnt` tell together: ε itself if either has it; of two "not above",
+    /// the higher floor.
+    fn with(self, learnt: Known) -> Known {
+        match (self, learnt) {
+            (Known::Exact(e), _) | (_, Known::Exact(e)) => Known::Exact(e),
+            (Known::AtMost(a), Known::AtMost(b)) => Known::AtMost(a.max(b)),
+        }
+    }
+}
+
 /// The memo (see the module documentation); `Sync`, for the climbs' threads.
 #[derive(Debug, Default)]
 pub struct EpsilonMemo {
@@ -61,14 +72,10 @@ impl EpsilonMemo {
             Some(e) => Known::Exact(e),
             None => Known::AtMost(floor),
         };
-        let mut map = self.lock();
-        let entry = map.entry(key).or_insert(learnt);
-        // of two "not above", the higher floor tells more
-        if let (Known::AtMost(old), Known::AtMost(new)) = (*entry, learnt) {
-            *entry = Known::AtMost(old.max(new));
-        } else if let Known::Exact(_) = learnt {
-            *entry = learnt;
-        }
+        self.lock()
+            .entry(key)
+            .and_modify(|k| *k = k.with(learnt))
+            .or_insert(learnt);
         answer
     }
 

@@ -453,18 +453,14 @@ impl<'h> TrajectoryGenerator<'h> {
                 let samples: Vec<&TrajectorySample> = (self.approach.iter().map(|p| &p.sample))
                     .chain(&closing)
                     .collect();
-                let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
                 let this = &self;
-                let worst = std::thread::scope(|scope| {
-                    let parts: Vec<_> = samples
-                        .chunks(samples.len().div_ceil(cores).max(1))
-                        .map(|part| scope.spawn(move || this.residual(part.iter().copied())))
-                        .collect();
-                    parts
-                        .into_iter()
-                        .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
-                        .fold(0.0, f64::max)
-                });
+                let worst = crate::cores::each_on_cores(
+                    samples.len(),
+                    || (),
+                    |_, i| this.residual(std::iter::once(samples[i])),
+                )
+                .into_iter()
+                .fold(0.0, f64::max);
                 self.max_residual = worst;
             }
         }
