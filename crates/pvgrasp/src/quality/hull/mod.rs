@@ -10,8 +10,6 @@
 //! Written by hand: the `qhull` crate needs libclang to build (see the set-up promise), and the
 //! few tens of points of a wrench space in 6-D are small work.
 
-use std::collections::HashMap;
-
 /// A facet: D vertices (indices into the points), its outward unit normal and offset, the
 /// hyperplane normal · x = offset with the hull on the side normal · x ≤ offset.
 #[derive(Clone, Debug, PartialEq)]
@@ -321,52 +319,38 @@ fn null_vector<const D: usize>(mut m: [[f64; D]; D]) -> [f64; D] {
     x.map(|v| v / norm)
 }
 
-/// A cheap hash of ridge keys (small integers; no adversary): multiply-rotate per word.
-#[derive(Default)]
-struct RidgeHasher(u64);
-
-impl std::hash::Hasher for RidgeHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        // integers' hash_slice writes their bytes at once: a word at a time
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(word));
+/// The new facet across the ridge opposite slot `u` of the one made over the horizon ridge
+/// (`f`, `s`), and that ridge's slot in it. The ridge is F ∪ {apex}, F = f's vertices but those
+/// at `s` and `u`; its other facet is made over the other horizon ridge through F, found by
+/// turning about F through the visible facets from f (each holds F and two vertices x, y, and
+/// the turn leaves it across the ridge without x) to the first facet not visible. No hash of
+/// ridges: a map of them was 40% of a hull's time (`cargo bench --bench quality`). Where
+/// rounding broke the hull (no facet found within as many turns as there are facets) the ridge
+/// stays unpaired.
+fn across_apex<const D: usize>(
+    facets: &[Working<D>],
+    visible: &[bool],
+    made: &[usize],
+    f: usize,
+    s: usize,
+    u: usize,
+) -> Option<(usize, usize)> {
+    let slot_of = |h: usize, v: usize| facets[h].facet.vertices.iter().position(|&w| w == v);
+    let (mut h, mut x, mut y) = (f, facets[f].facet.vertices[u], facets[f].facet.vertices[s]);
+    for _ in 0..facets.len() {
+        let sx = slot_of(h, x)?;
+        let g = facets[h].neighbours[sx];
+        if !visible.get(g).copied().unwrap_or(false) {
+            // the horizon ridge (h, sx): its new facet holds F, y and the apex, with the
+            // ridge F ∪ {apex} opposite y
+            let other = *made.get(h * D + sx)?;
+            return (other != usize::MAX).then_some((other, slot_of(h, y)?));
         }
+        // g holds F, y and one vertex z not in h: the one opposite their common ridge
+        let back = facets[g].neighbours.iter().position(|&n| n == h)?;
+        (h, x, y) = (g, y, facets[g].facet.vertices[back]);
     }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-    fn write_usize(&mut self, v: usize) {
-        self.write_u64(v as u64);
-    }
-}
-
-type RidgeHash = std::hash::BuildHasherDefault<RidgeHasher>;
-
-/// A ridge: the set of its D − 1 vertices, as a bit set when every index is below 128 (no
-/// sorting, two words to hash), else the vertices sorted.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-enum RidgeKey<const D: usize> {
-    Bits(u128),
-    Sorted([usize; D]),
-}
-
-/// The ridge of a facet with vertices `vertices` opposite slot `u`.
-fn ridge_key<const D: usize>(vertices: &[usize; D], u: usize) -> RidgeKey<D> {
-    if vertices.iter().all(|&v| v < 128) {
-        let bits = (0..D)
-            .filter(|&t| t != u)
-            .fold(0u128, |b, t| b | (1u128 << vertices[t]));
-        return RidgeKey::Bits(bits);
-    }
-    let mut key = *vertices;
-    key[u] = usize::MAX;
-    key.sort_unstable();
-    RidgeKey::Sorted(key)
+    None
 }
 
 /// Puts each of `candidates` in the outside set of the first live facet from `from` on that it
@@ -395,8 +379,9 @@ struct Scratch<const D: usize> {
     visible_mark: Vec<bool>,
     visible: Vec<usize>,
     horizon: Vec<(usize, usize)>,
-    /// Ridges of the new facets through the apex not yet paired: ridge -> (facet, slot).
-    open: HashMap<RidgeKey<D>, (usize, usize), RidgeHash>,
+    /// `made[f * D + s]`: the new facet over the horizon ridge (f, s), written for this
+    /// point's horizon ridges only (and read for them only).
+    made: Vec<usize>,
     orphans: Vec<usize>,
 }
 
@@ -406,7 +391,7 @@ impl<const D: usize> Default for Scratch<D> {
             visible_mark: Vec::new(),
             visible: Vec::new(),
             horizon: Vec::new(),
-            open: HashMap::default(),
+            made: Vec::new(),
             orphans: Vec::new(),
         }
     }
@@ -428,7 +413,7 @@ fn add_point<const D: usize>(
         visible_mark,
         visible,
         horizon,
-        open,
+        made,
         orphans,
     } = scratch;
     // the visible facets (connected, from `start`), and the horizon: the ridges (visible facet,
@@ -457,31 +442,18 @@ fn add_point<const D: usize>(
     }
     // (the visible facets die below and are never looked at again: their marks can stay)
     let first_new = facets.len();
-    // (every ridge through the apex pairs two new facets, so the map is left empty, unless
-    // rounding broke the horizon)
-    open.clear();
+    made.resize(first_new * D, usize::MAX);
     for &(f, s) in horizon.iter() {
         let behind = facets[f].neighbours[s];
         let mut vertices = facets[f].facet.vertices;
         vertices[s] = apex;
         let id = facets.len();
+        made[f * D + s] = id;
         let mut neighbours = [usize::MAX; D];
         neighbours[s] = behind;
         // the facet behind now borders the new one across that ridge
         if let Some(slot) = facets[behind].neighbours.iter().position(|&n| n == f) {
             facets[behind].neighbours[slot] = id;
-        }
-        for u in (0..D).filter(|&u| u != s) {
-            let key = ridge_key(&vertices, u);
-            match open.remove(&key) {
-                Some((other, slot)) => {
-                    neighbours[u] = other;
-                    facets[other].neighbours[slot] = id;
-                }
-                None => {
-                    open.insert(key, (id, u));
-                }
-            }
         }
         let facet = rotated(
             points,
@@ -497,6 +469,19 @@ fn add_point<const D: usize>(
             outside: Vec::new(),
             alive: true,
         });
+    }
+    // the new facets' ridges through the apex, each paired with the other new facet on it
+    for (k, &(f, s)) in horizon.iter().enumerate() {
+        let id = first_new + k;
+        for u in 0..D {
+            if u == s || facets[id].neighbours[u] != usize::MAX {
+                continue;
+            }
+            if let Some((other, slot)) = across_apex(facets, visible_mark, made, f, s, u) {
+                facets[id].neighbours[u] = other;
+                facets[other].neighbours[slot] = id;
+            }
+        }
     }
     orphans.clear();
     for &f in visible.iter() {

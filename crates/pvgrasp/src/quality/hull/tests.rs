@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::rng::SplitMix64;
+use std::collections::HashMap;
 
 /// Every point on the inner side of every facet, and every facet through D of the points.
 fn check<const D: usize>(points: &[[f64; D]], facets: &[Facet<D>]) {
@@ -59,6 +60,48 @@ fn random_points_in_six_dimensions_are_all_inside_their_hull() {
         }
         assert!(ridges.values().all(|&c| c == 2));
     }
+}
+
+/// Points on a sphere are all vertices of their hull: each added point sees many facets, and its
+/// new facets are paired by turning about their ridges' faces through many visible ones
+/// (`across_apex`); with hundreds of points (indices past any small bit set) the hull is still
+/// closed and holds every point.
+#[test]
+fn hundreds_of_points_on_a_sphere_make_a_closed_hull_with_every_point_a_vertex() {
+    let mut rng = SplitMix64::new(11);
+    let sphere = |rng: &mut SplitMix64| loop {
+        let p: [f64; 3] = std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0);
+        let r = dot(&p, &p).sqrt();
+        if r > 0.1 && r < 1.0 {
+            return p.map(|v| v / r);
+        }
+    };
+    let points: Vec<[f64; 3]> = (0..400).map(|_| sphere(&mut rng)).collect();
+    let facets = convex_hull(&points).unwrap();
+    check(&points, &facets);
+    // Euler: a closed triangulated sphere with V vertices has 2V − 4 triangles
+    let mut on_hull = vec![false; points.len()];
+    for f in &facets {
+        for &v in &f.vertices {
+            on_hull[v] = true;
+        }
+    }
+    assert!(on_hull.iter().all(|&v| v));
+    assert_eq!(facets.len(), 2 * points.len() - 4);
+    let mut edges: HashMap<[usize; 2], usize> = HashMap::new();
+    for f in &facets {
+        for u in 0..3 {
+            let mut key = [f.vertices[(u + 1) % 3], f.vertices[(u + 2) % 3]];
+            key.sort_unstable();
+            *edges.entry(key).or_default() += 1;
+        }
+    }
+    assert!(edges.values().all(|&c| c == 2));
+    // and 6-D points past 128 of them
+    let points: Vec<[f64; 6]> = (0..160)
+        .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0))
+        .collect();
+    check(&points, &convex_hull(&points).unwrap());
 }
 
 /// Every facet, though turned from its predecessors about their ridges (`rotated`), is the
