@@ -163,6 +163,23 @@ pub struct Ascent {
     /// More starts where k_cm = 0 (no c_m constraint): the paper's grasp moved along the
     /// normal of the preshape's grasp plane each way by this share of ρ (0: none).
     pub start_shift: f64,
+    /// A start the hand cannot follow the whole way (a finger out of reach at a via point, a
+    /// contact that would jump or leave the table or the room to hover, the plane past its
+    /// limits) is climbed from the last via point the hand held when that is at least this
+    /// share of the way; 1: only starts slid the whole way, as before. For Q1 and Q2; Q3 has
+    /// `start_least_way_q3`. (`pvgrasp compare`, 1 → 0.25: the bunny's k_cm = 1 Q1 84% → 90%
+    /// of the global optimum, its k_cm = 0 Q2 82% → 87%, the duck's k_cm = 0 Q1 84% → 97%; on
+    /// the bunny 4 of 10 starts had been kept.)
+    pub start_least_way: f64,
+    /// `start_least_way` for Q3 (1 by default: Q3 trials cost a hull each, and partial starts
+    /// raised no Q3 row of Table I by more than 2%, while they doubled the bunny's k_cm = 0 Q3
+    /// plan, 54 → 128 ms).
+    pub start_least_way_q3: f64,
+    /// IK restarts (besides the warm start) for the hand at a climb's trial; the planner's
+    /// other IKs make 2. (1 against 2: the same values on all 30 rows of Table I over the teddy,
+    /// the bottle and three corpus objects; most trials the hand refuses are out of its reach,
+    /// where every restart is spent.)
+    pub trial_restarts: usize,
     /// The crease (`Snapshot::crease_angle`, rad) above which a contact's normal is not
     /// trusted, and the measure's penalty per radian of crease above it at each contact
     /// (0: none).
@@ -186,6 +203,9 @@ impl Default for Ascent {
             starts: 4,
             start_tilt: 15f64.to_radians(),
             start_shift: 0.4,
+            start_least_way: 0.25,
+            start_least_way_q3: 1.0,
+            trial_restarts: 1,
             crease_threshold: 60f64.to_radians(),
             crease_penalty: 0.3,
             quality: QualityOptions::default(),
@@ -538,7 +558,9 @@ impl Planner<'_> {
                 for &(i, k) in &c.moves {
                     self.points[i] = k;
                 }
+                self.climbing = true;
                 let trial = self.evaluate_at(snap, contacts, normals);
+                self.climbing = false;
                 if self.hand_holds(&trial, limits.reach) {
                     taken = Some((c, trial));
                     break;

@@ -180,12 +180,18 @@ pub struct Planner<'h> {
     /// Steps of the refinement and moves of the ascent, once they have run.
     refined_steps: usize,
     ascent_moves: usize,
+    /// How many starts the ascent climbed from (`starts.rs`): the paper's grasp and those the
+    /// hand slid to.
+    starts_climbed: usize,
     /// Whether the refinement is running. Then the palm does not turn about the approach with
     /// the contacts (a palm that followed a joint turn of all contacts would leave the barrier
     /// forces that drive it unchanged, and the contacts would slide round for ever), and the
     /// IK only continues from the present joints, without restarts (another branch of a
     /// finger's IK would make the forces jump between nearby grasps).
     refining: bool,
+    /// Whether the hand is tried for a climb's trial (`ascent.rs`): its IK restarts
+    /// `Ascent::trial_restarts` times.
+    climbing: bool,
     /// The contacts (in contact order) that the refinement pinned, and why.
     pinned: Vec<(usize, Pin)>,
     /// Where the palm origin stays (m, world frame) while the refinement has a contact pinned:
@@ -244,7 +250,9 @@ impl<'h> Planner<'h> {
             c_m: None,
             refined_steps: 0,
             ascent_moves: 0,
+            starts_climbed: 0,
             refining: false,
+            climbing: false,
             pinned: Vec::new(),
             palm_held: None,
             rest: None,
@@ -270,6 +278,12 @@ impl<'h> Planner<'h> {
     /// The ascent's moves (0 if it did not run).
     pub fn ascent_moves(&self) -> usize {
         self.ascent_moves
+    }
+
+    /// How many starts the ascent climbed from: 1 for the paper's grasp alone, 0 before the
+    /// ascent or without it.
+    pub fn starts_climbed(&self) -> usize {
+        self.starts_climbed
     }
 
     /// The contacts (index in contact order) that the refinement pinned, and why: the final

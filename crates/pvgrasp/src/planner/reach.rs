@@ -62,7 +62,13 @@ impl Planner<'_> {
         let palm = Isometry3::from_parts(Translation3::from(origin), self.rotation);
         let ik = IkOptions {
             tolerance: IK_TOLERANCE,
-            restarts: if self.refining { 0 } else { 2 },
+            restarts: if self.refining {
+                0
+            } else if self.climbing {
+                self.params.ascent.trial_restarts
+            } else {
+                2
+            },
             max_step: if self.refining { 0.05 } else { 0.3 },
             ..IkOptions::default()
         };

@@ -12,11 +12,13 @@
 //! 0 the Q2 optimum holds the head, and the climb from its middle reached 71% of it, from the
 //! shifted start 92%; the bottle's Q1 optimum has a finger on the cap, 46% → 97%: `pvgrasp demo`,
 //! with its pair moves). The contacts slide there along the surface at rest (in steps of 0.5 mm,
-//! each turned point projected back on the surface), and a start is kept when no contact jumps
-//! (across a valley of the surface), the hand holds every via point (2 mm apart) of the way, the
-//! fingertips clear the table, fit beside the surface and keep apart, and the grasp plane keeps the
-//! constraints the climb keeps (near c_m with k_cm > 0, within `max_plane_tilt` of the preshape's;
-//! or no farther than the paper's grasp). The starts are climbed on as many threads as there are
+//! each turned point projected back on the surface) while no contact jumps (across a valley of
+//! the surface), the hand holds every via point (2 mm apart) of the way, the fingertips clear
+//! the table and fit beside the surface, and the grasp plane keeps the constraints the climb
+//! keeps (near c_m with k_cm > 0, within `max_plane_tilt` of the preshape's; or no farther than
+//! the paper's grasp). A start is climbed from the end of its way, or from the last via point
+//! held where the way ended sooner if that is at least `start_least_way` of it (Q1, Q2; for Q3
+//! `start_least_way_q3`, the whole way by default), its contacts on distinct grid points. The starts are climbed on as many threads as there are
 //! cores, each thread taking the next start left in order (a thread per start, 8–10 of them on
 //! two cores, made the teddy's k_cm = 0 Q3 plan about 6 ms slower, in 85 ms), and share what
 //! their hulls showed (`quality::EpsilonMemo`: climbs that end at one grasp measure the same
@@ -40,7 +42,7 @@ use super::trail::Climb;
 use super::{fingertip_clears_table, Grasp, Planner};
 use crate::hand::{closing_palm, fingertip_centres};
 use crate::membrane::Snapshot;
-use crate::quality::EpsilonMemo;
+use crate::quality::{EpsilonMemo, Measure};
 use crate::Vec3;
 use nalgebra::{Unit, UnitQuaternion};
 
@@ -126,6 +128,7 @@ impl Planner<'_> {
         if ascent.measure.is_none() || ways.len() == 1 {
             // one start: the climb from the paper's grasp, here
             let climb = self.ascend(snap, &EpsilonMemo::default());
+            self.starts_climbed = 1;
             self.lay_trail(snap, &climb.trail);
             return climb.moves;
         }
@@ -153,6 +156,7 @@ impl Planner<'_> {
         // trajectory will close it (the paper's grasp's, the first, kept whatever): asked
         // highest first, so that only the climbs that could be the plan pay for the closing's
         // search of palm turns (13 ms where it fails, on 4 of the bottle's 10 k_cm = 0 Q1 climbs)
+        let climbed = climbs.len();
         let key = |c: &Climb| {
             let v = ranked(c.value);
             if v.is_nan() {
@@ -169,6 +173,7 @@ impl Planner<'_> {
             return 0;
         };
         *self = best;
+        self.starts_climbed = climbed;
         self.lay_trail(snap, &climb.trail);
         climb.moves
     }
@@ -220,9 +225,13 @@ impl Planner<'_> {
         let step = way.shift / parts as f64;
         let mut contacts = paper.contacts.clone();
         let mut last = paper.contacts.clone();
-        for s in 1..=parts {
+        // each contact's grid point at this step, and at the last via point the hand held, with
+        // how many via points it held
+        let mut nearest = self.points.clone();
+        let (mut held, mut held_points) = (0, None);
+        'slide: for s in 1..=parts {
             // each contact turned from where the last step left it, back on the surface: it
-            // slides along the surface; one that would jump (across a valley) ends the start
+            // slides along the surface; one that would jump (across a valley) ends the slide
             let mut normals = Vec::new();
             for (i, p) in contacts.iter_mut().enumerate() {
                 let on = rest.project(&(c_m + turn * (*p - c_m) + step));
@@ -230,34 +239,47 @@ impl Planner<'_> {
                     || !fingertip_clears_table(self.table, &on.point, &on.normal, radius)
                     || !rest.fits(&on.point, &on.normal, delta)
                 {
-                    return false;
+                    break 'slide;
                 }
                 *p = on.point;
                 normals.push(on.normal);
-                if s == parts {
-                    // the climb starts from the grid point nearest each contact
-                    if self.points[..i].contains(&on.nearest) {
-                        return false;
-                    }
-                    self.points[i] = on.nearest;
-                }
+                nearest[i] = on.nearest;
             }
             if s % 4 != 0 {
                 continue;
             }
             last.clone_from(&contacts);
             if !limits.allow(&contacts, &normals) {
-                return false;
+                break;
             }
             let grasp = self.evaluate_at(snap, contacts.clone(), normals);
             if !self.hand_holds(&grasp, limits.reach) {
-                return false;
+                // the hand as at the last via point it held
+                if let Some(g) = self.history.last().cloned() {
+                    self.restore(&g);
+                }
+                break;
             }
             self.history.push(Grasp {
                 iteration: self.iterations,
                 ..grasp
             });
+            held += 1;
+            held_points = Some(nearest.clone());
         }
+        // the climb starts from the grid point nearest each contact, each its own, at the last
+        // via point held if that is far enough along the way
+        let least = match self.params.ascent.measure {
+            Some(Measure::Q3) => self.params.ascent.start_least_way_q3,
+            _ => self.params.ascent.start_least_way,
+        };
+        let Some(points) = held_points.filter(|_| held as f64 >= least * (parts / 4) as f64) else {
+            return false;
+        };
+        if (1..points.len()).any(|i| points[..i].contains(&points[i])) {
+            return false;
+        }
+        self.points = points;
         true
     }
 }

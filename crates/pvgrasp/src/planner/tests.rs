@@ -65,8 +65,8 @@ fn perturbed_preshape(
     pre
 }
 
-/// As [`plan_with`], with the ascent `ascent`; also returns its moves and the planner's
-/// history.
+/// As [`plan_with`], with the ascent `ascent`; also returns its moves and the starts it climbed
+/// from, and the planner's history.
 fn plan_climbing(
     snap: &Snapshot,
     e: &Ellipsoid,
@@ -74,7 +74,7 @@ fn plan_climbing(
     gains: Gains,
     hand_limits: bool,
     ascent: Ascent,
-) -> (Grasp, Termination, usize, Vec<Grasp>) {
+) -> (Grasp, Termination, (usize, usize), Vec<Grasp>) {
     let table = hand_limits.then_some([0.0, 0.0, 1.0, 0.0]);
     let hand = Hand::builtin();
     let pre = perturbed_preshape(&hand, e, fingers, table);
@@ -114,7 +114,12 @@ fn plan_climbing(
         g.max_tangential,
         g.plane.centroid.z
     );
-    (g.clone(), end, p.ascent_moves(), p.history().to_vec())
+    (
+        g.clone(),
+        end,
+        (p.ascent_moves(), p.starts_climbed()),
+        p.history().to_vec(),
+    )
 }
 
 /// Coplanar within 1 mm, every θ_i within 3° of 2π/n; returns the plane's distance from c_m.
@@ -320,10 +325,10 @@ fn the_ascent_raises_q3_from_the_papers_grasp_keeping_the_order_and_the_plane() 
             ..Gains::default()
         };
         let fingers = [0, 1, 2, 3];
-        let (paper, _, none, _) =
+        let (paper, _, (none, _), _) =
             plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
         let q3_ascent = climbing(Some(Measure::Q3));
-        let (up, _, moves, _) = plan_climbing(&snap, &e, &fingers, gains, false, q3_ascent);
+        let (up, _, (moves, _), _) = plan_climbing(&snap, &e, &fingers, gains, false, q3_ascent);
         let (before, after) = (q3(&paper), q3(&up));
         eprintln!("egg, k_cm = {k_cm}: Q3 {before:.4} -> {after:.4} in {moves} moves");
         assert_eq!(none, 0);
@@ -480,6 +485,51 @@ fn more_starts_never_end_lower_and_the_turn_to_a_start_is_followed() {
     assert!(higher > 0, "more starts never got higher");
 }
 
+/// A start the hand cannot follow the whole way is climbed from the last via point it held when
+/// that is far enough along (`Ascent::start_least_way`): with the hand's limits on the bumpy
+/// egg and tilts wide enough that fingers fall out of reach on the way, more starts are climbed
+/// than when only whole ways count, the climbs from those that are whole are the same, so the
+/// grasp is never lower, and the trajectory follows the way as far as it went.
+#[test]
+fn a_start_followed_part_of_the_way_is_climbed_from_where_the_hand_last_held() {
+    use crate::quality::Measure;
+    let (e, snap) = bumpy_egg();
+    let least = |start_least_way: f64| Ascent {
+        start_tilt: 35f64.to_radians(),
+        start_least_way,
+        max_ring: 2,
+        ..climbing(Some(Measure::Q1))
+    };
+    let mut more = 0;
+    for (fingers, gains) in three_and_four_fingers() {
+        let (_, _, _, paper) =
+            plan_climbing(&snap, &e, &fingers, gains.clone(), true, climbing(None));
+        let (whole, _, (_, whole_starts), _) =
+            plan_climbing(&snap, &e, &fingers, gains.clone(), true, least(1.0));
+        let (part, _, (_, part_starts), h) =
+            plan_climbing(&snap, &e, &fingers, gains.clone(), true, least(0.25));
+        let q = |g: &Grasp| quality_on(&snap, g).q1;
+        let step = largest_step(&h[paper.len() - 1..]);
+        eprintln!(
+            "{} fingers, k_cm = {}: {whole_starts} starts climbed, Q1 {:.5}; with a quarter of \
+             the way {part_starts}, Q1 {:.5}; largest step {:.1} mm",
+            fingers.len(),
+            gains.k_cm,
+            q(&whole),
+            q(&part),
+            step * 1e3
+        );
+        assert!(part_starts >= whole_starts);
+        assert!(q(&part) >= q(&whole), "{} < {}", q(&part), q(&whole));
+        assert!(
+            step < 2.0 * super::ascent::TRAIL_SPACING,
+            "a contact jumped {step} m"
+        );
+        more += usize::from(part_starts > whole_starts);
+    }
+    assert!(more > 0, "no start was followed only part of the way");
+}
+
 /// The ascent widens its rings only where one ring has nothing better, so that (no crease
 /// penalty) it ends no lower than the one-ring climb — on a bumpy egg, whose dimples stop a
 /// one-ring climb, higher at least once.
@@ -498,8 +548,9 @@ fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
     let mut higher = 0;
     for (fingers, gains) in three_and_four_fingers() {
         let k_cm = gains.k_cm;
-        let (one, _, m1, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, plain(1));
-        let (wide, _, m6, _) = plan_climbing(&snap, &e, &fingers, gains, false, plain(6));
+        let (one, _, (m1, _), _) =
+            plan_climbing(&snap, &e, &fingers, gains.clone(), false, plain(1));
+        let (wide, _, (m6, _), _) = plan_climbing(&snap, &e, &fingers, gains, false, plain(6));
         let (q_one, q_wide) = (q3_on(&snap, &one), q3_on(&snap, &wide));
         eprintln!(
             "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} in {m1} moves of one ring, \
