@@ -74,6 +74,52 @@ pub fn convex_hull_above<const D: usize>(
     points: &[[f64; D]],
     floor: f64,
 ) -> Result<Above<D>, HullError> {
+    with_buffers(|buffers: &mut Buffers<D>| {
+        let Buffers { facets, scratch } = buffers;
+        // (the marks of a hull's dead facets are left, and would mark the next hull's)
+        scratch.visible_mark.clear();
+        let found = build_above(points, floor, facets, scratch);
+        facets.clear();
+        found
+    })
+}
+
+/// The buffers of a hull, kept on each thread from one hull to the next: a hull of 30 points
+/// in 6-D makes hundreds to thousands of facets, and its facet vector, new each time, grew by
+/// copies past the size the allocator maps afresh, so that page faults and the copies took a
+/// fifth of a hull's time (`cargo bench --bench quality`).
+#[derive(Default)]
+struct Buffers<const D: usize> {
+    facets: Vec<Working<D>>,
+    scratch: Scratch<D>,
+}
+
+thread_local! {
+    /// Each dimension's `Buffers` not in use on this thread.
+    static BUFFERS: std::cell::RefCell<Vec<Box<dyn std::any::Any>>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// `work` on this thread's buffers of dimension D (new ones the first time).
+fn with_buffers<const D: usize, R>(work: impl FnOnce(&mut Buffers<D>) -> R) -> R {
+    let kept = BUFFERS.with(|all| {
+        let mut all = all.borrow_mut();
+        let at = all.iter().position(|b| b.is::<Buffers<D>>())?;
+        all.swap_remove(at).downcast::<Buffers<D>>().ok()
+    });
+    let mut buffers = kept.unwrap_or_default();
+    let result = work(&mut buffers);
+    BUFFERS.with(|all| all.borrow_mut().push(buffers));
+    result
+}
+
+/// `convex_hull_above` on `facets` (empty) and `scratch`.
+fn build_above<const D: usize>(
+    points: &[[f64; D]],
+    floor: f64,
+    facets: &mut Vec<Working<D>>,
+    scratch: &mut Scratch<D>,
+) -> Result<Above<D>, HullError> {
     if let Some(i) = points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
         return Err(HullError::NotFinite(i));
     }
@@ -86,7 +132,6 @@ pub fn convex_hull_above<const D: usize>(
     let interior: [f64; D] = std::array::from_fn(|k| {
         simplex.iter().map(|&i| points[i][k]).sum::<f64>() / (D + 1) as f64
     });
-    let mut facets: Vec<Working<D>> = Vec::new();
     for omit in 0..=D {
         let vertices: [usize; D] =
             std::array::from_fn(|s| simplex[if s < omit { s } else { s + 1 }]);
@@ -100,7 +145,7 @@ pub fn convex_hull_above<const D: usize>(
         });
     }
     let rest: Vec<usize> = (0..points.len()).filter(|i| !simplex.contains(i)).collect();
-    assign(points, &mut facets, 0, &rest, eps);
+    assign(points, facets, 0, &rest, eps);
     // a facet at or below the floor that no point is above stays to the end
     let final_low = |w: &Working<D>| {
         w.facet.offset <= floor
@@ -112,14 +157,13 @@ pub fn convex_hull_above<const D: usize>(
     }
     // facets to look at for outside points: the simplex's, then each step's new ones
     let mut pending: Vec<usize> = (0..facets.len()).collect();
-    let mut scratch = Scratch::default();
     while let Some(f) = pending.pop() {
         if !facets[f].alive || facets[f].outside.is_empty() {
             continue;
         }
         let apex = farthest(points, &facets[f]);
         let first_new = facets.len();
-        add_point(points, &mut facets, f, apex, &interior, eps, &mut scratch);
+        add_point(points, facets, f, apex, &interior, eps, scratch);
         if let Some(low) = facets[first_new..].iter().find(|w| final_low(w)) {
             return Ok(Above::Below(low.facet.clone()));
         }
@@ -127,7 +171,7 @@ pub fn convex_hull_above<const D: usize>(
     }
     Ok(Above::Hull(
         facets
-            .into_iter()
+            .drain(..)
             .filter(|w| w.alive)
             .map(|w| w.facet)
             .collect(),

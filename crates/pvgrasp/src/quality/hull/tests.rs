@@ -190,3 +190,29 @@ fn flat_or_bad_points_are_told_apart() {
     assert_eq!(convex_hull(&bad), Err(HullError::NotFinite(0)));
     assert_eq!(convex_hull::<3>(&[]), Err(HullError::Flat { rank: 0 }));
 }
+
+/// The buffers kept from hull to hull on a thread (`with_buffers`) leave nothing behind: a
+/// small hull built after a large one, and after a floor gave one up half built, is the hull
+/// built on a fresh thread.
+#[test]
+fn a_hull_after_others_on_one_thread_is_the_hull_built_afresh() {
+    let mut rng = SplitMix64::new(23);
+    let mut cloud = |n: usize| -> Vec<[f64; 6]> {
+        (0..n)
+            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0))
+            .collect()
+    };
+    let (large, small) = (cloud(60), cloud(12));
+    let fresh = {
+        let small = small.clone();
+        std::thread::spawn(move || convex_hull(&small).unwrap())
+            .join()
+            .unwrap()
+    };
+    convex_hull(&large).unwrap();
+    assert!(matches!(
+        convex_hull_above(&large, f64::INFINITY).unwrap(),
+        Above::Below(_)
+    ));
+    assert_eq!(convex_hull(&small).unwrap(), fresh);
+}
