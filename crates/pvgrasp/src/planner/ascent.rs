@@ -172,8 +172,8 @@ pub struct Ascent {
     /// the bunny 4 of 10 starts had been kept.)
     pub start_least_way: f64,
     /// `start_least_way` for Q3 (1 by default: Q3 trials cost a hull each, and partial starts
-    /// raised no Q3 row of Table I by more than 2%, while they doubled the bunny's k_cm = 0 Q3
-    /// plan, 54 → 128 ms).
+    /// raised no Q3 row of Table I by more than 2%, while they more than doubled the bunny's
+    /// k_cm = 0 Q3 plan, 49 → 128 ms).
     pub start_least_way_q3: f64,
     /// IK restarts (besides the warm start) for the hand at a climb's trial; the planner's
     /// other IKs make 2. (1 against 2: the same values on all 30 rows of Table I over the teddy,

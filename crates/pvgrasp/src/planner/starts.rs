@@ -18,14 +18,14 @@
 //! keeps (near c_m with k_cm > 0, within `max_plane_tilt` of the preshape's; or no farther than
 //! the paper's grasp). A start is climbed from the end of its way, or from the last via point
 //! held where the way ended sooner if that is at least `start_least_way` of it (Q1, Q2; for Q3
-//! `start_least_way_q3`, the whole way by default), its contacts on distinct grid points. The starts are climbed on as many threads as there are
-//! cores, each thread taking the next start left in order (a thread per start, 8–10 of them on
-//! two cores, made the teddy's k_cm = 0 Q3 plan about 6 ms slower, in 85 ms), and share what
-//! their hulls showed (`quality::EpsilonMemo`: climbs that end at one grasp measure the same
-//! trials round it; the teddy's k_cm = 1 Q3 plan 62.6 → 56.1 ms, k_cm = 0 77.6 → 75.6 ms,
-//! medians of seven, the same plans); the grasp
-//! of the highest climb is the plan, and its trajectory follows the way to its start and then its
-//! climb. `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one climb from the
+//! `start_least_way_q3`, the whole way by default), its contacts on distinct grid points. The
+//! starts are climbed on as many threads as there are cores, each thread taking the next start
+//! left in order (a thread per start, 8–10 of them on two cores, made the teddy's k_cm = 0 Q3
+//! plan about 6 ms slower, in 85 ms), and share what their hulls showed
+//! (`quality::EpsilonMemo`: climbs that end at one grasp measure the same trials round it; the
+//! teddy's k_cm = 1 Q3 plan 62.6 → 56.1 ms, k_cm = 0 77.6 → 75.6 ms, medians of seven, the same
+//! plans); the grasp of the highest climb is the plan, and its trajectory follows the way to its
+//! start and then its climb. `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one climb from the
 //! paper's grasp.
 //!
 //! Measured with `pvgrasp eval ../shared/objects/objects.json` (genus-0 grasps held, of 50 with
