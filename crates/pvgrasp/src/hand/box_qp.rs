@@ -10,8 +10,9 @@
 //! usually has the final active set: the active-set iterations per solve in the teddy's
 //! k_cm = 1 Q1 plan fell from 2.77 to 2.15 on average, and the IK bench to a target out of
 //! reach by 7% (`cargo bench --bench hand`). The minimiser is unique (H positive definite), so
-//! the start changes only its rounding. The reduced systems are solved by a Cholesky factorisation written
-//! here on the buffers (nalgebra's allocates a matrix per factorisation).
+//! the start changes only its rounding. The reduced systems are solved by a Cholesky
+//! factorisation written here on the buffers (nalgebra's allocates a matrix per
+//! factorisation).
 
 /// The buffers of the box QP for `n` variables; `solve` may be called any number of times.
 #[derive(Clone, Debug)]
