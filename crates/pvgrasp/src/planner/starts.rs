@@ -25,8 +25,8 @@
 //! (`quality::EpsilonMemo`: climbs that end at one grasp measure the same trials round it; the
 //! teddy's k_cm = 1 Q3 plan 62.6 → 56.1 ms, k_cm = 0 77.6 → 75.6 ms, medians of seven, the same
 //! plans); the grasp of the highest climb is the plan, and its trajectory follows the way to its
-//! start and then its climb. `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one climb from the
-//! paper's grasp.
+//! start and then its climb. `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one
+//! climb from the paper's grasp.
 //!
 //! Measured with `pvgrasp eval ../shared/objects/objects.json` (genus-0 grasps held, of 50 with
 //! 3 fingers / 50 with 4, at 1280x960 and at 640x480): one start 45 / 45 and 44 / 47; four
