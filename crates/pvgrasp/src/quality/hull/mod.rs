@@ -29,6 +29,11 @@ pub enum HullError {
     /// has no interior.
     #[error("the points span only {rank} dimensions")]
     Flat { rank: usize },
+    /// Rounding left a point's horizon open (a new facet with a ridge no other new facet
+    /// shares, or a facet behind the horizon not bordering the visible one): nearly degenerate
+    /// points, given up rather than built on a broken surface.
+    #[error("rounding broke the hull's horizon at point {0}")]
+    Broken(usize),
 }
 
 /// A facet while the hull is built.
@@ -163,7 +168,9 @@ fn build_above<const D: usize>(
         }
         let apex = farthest(points, &facets[f]);
         let first_new = facets.len();
-        add_point(points, facets, f, apex, &interior, eps, scratch);
+        if !add_point(points, facets, f, apex, &interior, eps, scratch) {
+            return Err(HullError::Broken(apex));
+        }
         if let Some(low) = facets[first_new..].iter().find(|w| final_low(w)) {
             return Ok(Above::Below(low.facet.clone()));
         }
@@ -442,7 +449,8 @@ impl<const D: usize> Default for Scratch<D> {
 }
 
 /// Adds `apex` (outside facet `start`) to the hull: the facets it sees go, the cone from it over
-/// their horizon comes in, and their outside points go to the new facets.
+/// their horizon comes in, and their outside points go to the new facets. False where rounding
+/// left the horizon open (see `HullError::Broken`); the facets are then not a hull.
 fn add_point<const D: usize>(
     points: &[[f64; D]],
     facets: &mut Vec<Working<D>>,
@@ -451,7 +459,7 @@ fn add_point<const D: usize>(
     interior: &[f64; D],
     eps: f64,
     scratch: &mut Scratch<D>,
-) {
+) -> bool {
     let p = points[apex];
     let Scratch {
         visible_mark,
@@ -496,8 +504,9 @@ fn add_point<const D: usize>(
         let mut neighbours = [usize::MAX; D];
         neighbours[s] = behind;
         // the facet behind now borders the new one across that ridge
-        if let Some(slot) = facets[behind].neighbours.iter().position(|&n| n == f) {
-            facets[behind].neighbours[slot] = id;
+        match facets[behind].neighbours.iter().position(|&n| n == f) {
+            Some(slot) => facets[behind].neighbours[slot] = id,
+            None => return false,
         }
         let facet = rotated(
             points,
@@ -521,10 +530,11 @@ fn add_point<const D: usize>(
             if u == s || facets[id].neighbours[u] != usize::MAX {
                 continue;
             }
-            if let Some((other, slot)) = across_apex(facets, visible_mark, made, f, s, u) {
-                facets[id].neighbours[u] = other;
-                facets[other].neighbours[slot] = id;
-            }
+            let Some((other, slot)) = across_apex(facets, visible_mark, made, f, s, u) else {
+                return false;
+            };
+            facets[id].neighbours[u] = other;
+            facets[other].neighbours[slot] = id;
         }
     }
     orphans.clear();
@@ -534,6 +544,7 @@ fn add_point<const D: usize>(
     }
     orphans.retain(|&i| i != apex);
     assign(points, facets, first_new, orphans, eps);
+    true
 }
 
 #[cfg(test)]

@@ -216,3 +216,39 @@ fn a_hull_after_others_on_one_thread_is_the_hull_built_afresh() {
     ));
     assert_eq!(convex_hull(&small).unwrap(), fresh);
 }
+
+/// Nearly degenerate clouds (32 points in 6-D, each one of 7 centres moved by at most 1e-7 to
+/// 1e-13) give a hull, or a flat or broken one as an error, never a panic: rounding can leave a
+/// point's horizon open, and the hull built on it had indexed a facet that was never made.
+/// (Such hulls can also come out wrong by up to 1e-4, as before this test; see the notes.)
+#[test]
+fn nearly_degenerate_clouds_give_a_hull_or_an_error_never_a_panic() {
+    let mut rng = SplitMix64::new(31);
+    let (mut hulls, mut flat, mut broken) = (0, 0, 0);
+    for trial in 0..700 {
+        let centres: Vec<[f64; 6]> = (0..7)
+            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0))
+            .collect();
+        let scale = 10f64.powi(-7 - trial % 7);
+        let points: Vec<[f64; 6]> = (0..32)
+            .map(|k| {
+                let c = centres[k % centres.len()];
+                std::array::from_fn(|d| c[d] + scale * (rng.next_f64() - 0.5))
+            })
+            .collect();
+        match convex_hull(&points) {
+            Ok(facets) => {
+                assert!(!facets.is_empty());
+                hulls += 1;
+            }
+            Err(HullError::Flat { .. }) => flat += 1,
+            Err(HullError::Broken(_)) => broken += 1,
+            Err(e) => panic!("{e}"),
+        }
+    }
+    eprintln!("{hulls} hulls, {flat} flat, {broken} broken of 700");
+    assert!(
+        broken > 0,
+        "no horizon broke: the test no longer reaches the guard"
+    );
+}
