@@ -375,9 +375,9 @@ fn null_vector<const D: usize>(mut m: [[f64; D]; D]) -> [f64; D] {
 /// at `s` and `u`; its other facet is made over the other horizon ridge through F, found by
 /// turning about F through the visible facets from f (each holds F and two vertices x, y, and
 /// the turn leaves it across the ridge without x) to the first facet not visible. No hash of
-/// ridges: a map of them was 40% of a hull's time (`cargo bench --bench quality`). Where
-/// rounding broke the hull (no facet found within as many turns as there are facets) the ridge
-/// stays unpaired.
+/// ridges: a map of them was 40% of a hull's time (`cargo bench --bench quality`). None where
+/// rounding broke the hull (no facet not visible within as many turns as there are facets, or
+/// none made there): the caller gives the hull up (`HullError::Broken`).
 fn across_apex<const D: usize>(
     facets: &[Working<D>],
     visible: &[bool],
@@ -423,10 +423,12 @@ fn assign<const D: usize>(
     }
 }
 
-/// The buffers of `add_point`, kept from one point to the next (a hull adds tens of points).
+/// The buffers of `add_point`, kept from one point to the next (a hull adds tens of points),
+/// and in `Buffers` from one hull to the next.
+#[derive(Default)]
 struct Scratch<const D: usize> {
     /// Per facet, whether the point being added sees it (set once and left: a visible facet
-    /// dies).
+    /// dies; cleared for each hull, `convex_hull_above`).
     visible_mark: Vec<bool>,
     visible: Vec<usize>,
     horizon: Vec<(usize, usize)>,
@@ -434,18 +436,6 @@ struct Scratch<const D: usize> {
     /// point's horizon ridges only (and read for them only).
     made: Vec<usize>,
     orphans: Vec<usize>,
-}
-
-impl<const D: usize> Default for Scratch<D> {
-    fn default() -> Self {
-        Self {
-            visible_mark: Vec::new(),
-            visible: Vec::new(),
-            horizon: Vec::new(),
-            made: Vec::new(),
-            orphans: Vec::new(),
-        }
-    }
 }
 
 /// Adds `apex` (outside facet `start`) to the hull: the facets it sees go, the cone from it over

@@ -5,6 +5,19 @@ use super::*;
 use crate::rng::SplitMix64;
 use std::collections::HashMap;
 
+/// A closed surface: every ridge (a facet's vertices but one) shared by exactly two facets.
+fn check_closed<const D: usize>(facets: &[Facet<D>]) {
+    let mut ridges: HashMap<Vec<usize>, usize> = HashMap::new();
+    for f in facets {
+        for u in 0..D {
+            let mut key: Vec<usize> = (0..D).filter(|&t| t != u).map(|t| f.vertices[t]).collect();
+            key.sort_unstable();
+            *ridges.entry(key).or_default() += 1;
+        }
+    }
+    assert!(ridges.values().all(|&c| c == 2));
+}
+
 /// Every point on the inner side of every facet, and every facet through D of the points.
 fn check<const D: usize>(points: &[[f64; D]], facets: &[Facet<D>]) {
     for f in facets {
@@ -48,24 +61,14 @@ fn random_points_in_six_dimensions_are_all_inside_their_hull() {
             .collect();
         let facets = convex_hull(&points).unwrap();
         check(&points, &facets);
-        // a closed surface: every ridge shared by exactly two facets
-        let mut ridges: HashMap<Vec<usize>, usize> = HashMap::new();
-        for f in &facets {
-            for u in 0..6 {
-                let mut key: Vec<usize> =
-                    (0..6).filter(|&t| t != u).map(|t| f.vertices[t]).collect();
-                key.sort_unstable();
-                *ridges.entry(key).or_default() += 1;
-            }
-        }
-        assert!(ridges.values().all(|&c| c == 2));
+        check_closed(&facets);
     }
 }
 
 /// Points on a sphere are all vertices of their hull: each added point sees many facets, and its
 /// new facets are paired by turning about their ridges' faces through many visible ones
-/// (`across_apex`); with hundreds of points (indices past any small bit set) the hull is still
-/// closed and holds every point.
+/// (`across_apex`); with hundreds of points the hull is still closed (every edge of two
+/// triangles) and holds every point.
 #[test]
 fn hundreds_of_points_on_a_sphere_make_a_closed_hull_with_every_point_a_vertex() {
     let mut rng = SplitMix64::new(11);
@@ -88,15 +91,7 @@ fn hundreds_of_points_on_a_sphere_make_a_closed_hull_with_every_point_a_vertex()
     }
     assert!(on_hull.iter().all(|&v| v));
     assert_eq!(facets.len(), 2 * points.len() - 4);
-    let mut edges: HashMap<[usize; 2], usize> = HashMap::new();
-    for f in &facets {
-        for u in 0..3 {
-            let mut key = [f.vertices[(u + 1) % 3], f.vertices[(u + 2) % 3]];
-            key.sort_unstable();
-            *edges.entry(key).or_default() += 1;
-        }
-    }
-    assert!(edges.values().all(|&c| c == 2));
+    check_closed(&facets);
     // and 6-D points past 128 of them
     let points: Vec<[f64; 6]> = (0..160)
         .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 1.0))
