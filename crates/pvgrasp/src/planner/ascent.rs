@@ -107,7 +107,13 @@
 //! with the bound skipping the directions the kept contacts already settle, 12.7 ms; with the
 //! current grasp's supports kept from one stage to the next until it moves (the stages that
 //! widen the rings made a hull each of the same grasp) and the standoffs' distance queries
-//! pruned at δ_f (`SurfaceQuery::nearer_than`), 10.5 ms.
+//! pruned at δ_f (`SurfaceQuery::nearer_than`), 10.5 ms. The default climbs from eight starts
+//! (`cargo bench --bench planner`, "Q3 ascent from eight starts"): 16.3 ms, then 15.6 ms
+//! (14.6 ms with pair moves, from 17.4 ms) with two more hulls given up early: a candidate
+//! measured while a better one is already measured is measured only as far as shows it ranks
+//! below that one (`rank_below`; measured again, against the floor, should it come first once
+//! that one is refused for the hand), and outside the hull each trial's ε only as far as shows
+//! it no higher than the current value.
 //!
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
@@ -119,7 +125,7 @@ use crate::hand::fingers_collide;
 use crate::membrane::{Grid, Snapshot};
 use crate::quality::hull::convex_hull;
 use crate::quality::{
-    bound_directions, cone_wrenches, signed_epsilon, ContactSupport, Cuts, EpsilonMemo, Measure,
+    bound_directions, cone_wrenches, epsilon_above, ContactSupport, Cuts, EpsilonMemo, Measure,
     QualityOptions,
 };
 use crate::Vec3;
@@ -280,6 +286,13 @@ pub(super) fn ranked(value: f64) -> f64 {
     }
 }
 
+/// The largest value that `ranked` puts below the positive finite `value` (`None` for any
+/// other): a candidate whose value is at most this is taken after one of `value`.
+fn rank_below(value: f64) -> Option<f64> {
+    let bits = ranked(value).to_bits().checked_sub(1)?;
+    (value.is_finite() && value > 0.0).then(|| f64::from_bits(bits))
+}
+
 /// The order candidates are taken in: by value (`ranked`), a bound before an exact value
 /// equal to it (it might be better), then the lower (contact, point) moves.
 fn rank(a: &Candidate, b: &Candidate) -> std::cmp::Ordering {
@@ -359,19 +372,28 @@ impl Planner<'_> {
             mu: 2.0 * ascent.quality.mu,
             ..ascent.quality
         };
-        let epsilon_at = |p: &[Vec3], n: &[Vec3], q: &QualityOptions| {
+        // the signed ε (`quality::signed_epsilon`) where it is above `least`, else −∞
+        let epsilon_at = |p: &[Vec3], n: &[Vec3], q: &QualityOptions, least: f64| {
             cone_wrenches(p, n, &c_m, rho, q)
                 .ok()
-                .and_then(|w| signed_epsilon(&w))
+                .and_then(|w| epsilon_above(&w, least))
                 .unwrap_or(f64::NEG_INFINITY)
         };
-        let value_of = |p: &[Vec3], n: &[Vec3]| match measure {
+        // the grasp's value; for Q3, only where it may be above `least` (else −∞): outside the
+        // wrench hull a value is ε itself, so a hull that shows ε at or below both `least` and
+        // the boundary is given up half built (`hull::convex_hull_above`), the same answers
+        let value_above = |p: &[Vec3], n: &[Vec3], least: f64| match measure {
             // where ε is 0 (the origin outside the wrench hull), how far outside it is; on the
             // hull's boundary, ε with cones twice as wide
             Measure::Q3 => {
-                let e = epsilon_at(p, n, &ascent.quality);
+                let floor = if least.is_nan() {
+                    f64::NEG_INFINITY
+                } else {
+                    least.min(-ON_BOUNDARY)
+                };
+                let e = epsilon_at(p, n, &ascent.quality, floor);
                 if e.abs() < ON_BOUNDARY {
-                    on_boundary(epsilon_at(p, n, &wide))
+                    on_boundary(epsilon_at(p, n, &wide, f64::NEG_INFINITY))
                 } else {
                     e
                 }
@@ -380,6 +402,7 @@ impl Planner<'_> {
                 .evaluate(p, n, &c_m, rho, &ascent.quality)
                 .unwrap_or(0.0),
         };
+        let value_of = |p: &[Vec3], n: &[Vec3]| value_above(p, n, f64::NEG_INFINITY);
         let rest = self.rest.clone().filter(|q| q.step() == snap.step);
         // the penalty of contacts at grid points `points` for their creases (on the surface at
         // rest its creases are found once for every climb)
@@ -488,9 +511,9 @@ impl Planner<'_> {
                 }
                 penalty(&points)
             };
-            // the grasp's value with the moves `m` (bounded: Q3 inside the hull, where only an
-            // ε above `floor` improves)
-            let exact = |m: &[(usize, usize)]| {
+            // the grasp's value with the moves `m` (bounded: Q3 inside the hull, measured only
+            // where it is above `least`, else −∞)
+            let exact = |m: &[(usize, usize)], least: f64| {
                 let (contacts, normals) = moved_to(m);
                 let penalty = penalty_moved(m);
                 if bounded {
@@ -498,7 +521,7 @@ impl Planner<'_> {
                         .epsilon_above(
                             &contacts,
                             &normals,
-                            floor + penalty,
+                            least + penalty,
                             &mut cuts.borrow_mut(),
                             || wrenches(&contacts, &normals),
                         )
@@ -524,6 +547,8 @@ impl Planner<'_> {
                     let value = if bounded {
                         // a hair below the floor, so that every trial that improves is kept
                         upper_bound(&m, floor + penalty - 1e-12 * floor.abs().max(1.0))
+                    } else if value.is_finite() {
+                        value_above(&contacts, &normals, floor + penalty)
                     } else {
                         value_of(&contacts, &normals)
                     } - penalty;
@@ -545,7 +570,25 @@ impl Planner<'_> {
                 if c.exact {
                     return Some(c);
                 }
-                c.value = exact(&c.moves);
+                // a trial that cannot rank with the best value already measured is not taken
+                // before it, so its hull is built only as far as shows that (`rank_below`); its
+                // value, if it is needed later, measured then (the same order as measuring all)
+                let known = pending
+                    .iter()
+                    .filter(|c| c.exact)
+                    .map(|c| c.value)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if let Some(below) = rank_below(known).filter(|&b| b > floor) {
+                    let v = exact(&c.moves, below);
+                    (c.value, c.exact) = if v.is_finite() {
+                        (v, true)
+                    } else {
+                        (below, false)
+                    };
+                    pending.push(c);
+                    continue;
+                }
+                c.value = exact(&c.moves, floor);
                 c.exact = true;
                 if improves(c.value) {
                     pending.push(c);
