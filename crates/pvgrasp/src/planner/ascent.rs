@@ -113,7 +113,9 @@
 //! measured while a better one is already measured is measured only as far as shows it ranks
 //! below that one (`rank_below`; measured again, against the floor, should it come first once
 //! that one is refused for the hand), and outside the hull each trial's ε only as far as shows
-//! it no higher than the current value.
+//! it no higher than the current value; and about 13 ms (both) with the supports of the grasp
+//! moved to made from its hull, built whole when it was measured (`Cuts::take_whole`), instead
+//! of a hull of their own.
 //!
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
@@ -288,7 +290,7 @@ pub(super) fn ranked(value: f64) -> f64 {
 
 /// The largest value that `ranked` puts below the positive finite `value` (`None` for any
 /// other): a candidate whose value is at most this is taken after one of `value`.
-fn rank_below(value: f64) -> Option<f64> {
+pub(super) fn rank_below(value: f64) -> Option<f64> {
     let bits = ranked(value).to_bits().checked_sub(1)?;
     (value.is_finite() && value > 0.0).then(|| f64::from_bits(bits))
 }
@@ -468,9 +470,12 @@ impl Planner<'_> {
                     .flatten()
                     .map(|w| {
                         // the facets nearest the origin first: along them most trials that do
-                        // not improve show it soonest (`ContactSupport::bound_above`)
-                        let directions =
-                            convex_hull(&w).ok().map_or_else(bound_directions, |mut f| {
+                        // not improve show it soonest (`ContactSupport::bound_above`); the hull
+                        // of the trial moved to, where it was built whole (`Cuts::take_whole`)
+                        let whole = cuts.borrow_mut().take_whole(&w);
+                        let directions = whole
+                            .map_or_else(|| convex_hull(&w).ok(), Some)
+                            .map_or_else(bound_directions, |mut f| {
                                 f.sort_by(|a, b| a.offset.total_cmp(&b.offset));
                                 f.iter().map(|f| f.normal).collect()
                             });

@@ -669,3 +669,21 @@ fn a_creased_contact_moves_off_its_crease() {
         "a contact ended creased by {after:.1}°"
     );
 }
+
+/// `rank_below(v)` is the largest value `ascent::ranked` puts below v: it and every value
+/// under it rank below v, the next value up ranks with v; none for values not positive.
+#[test]
+fn rank_below_is_the_top_of_the_rank_under() {
+    use super::ascent::{rank_below, ranked};
+    let mut rng = crate::rng::SplitMix64::new(11);
+    for _ in 0..1000 {
+        let v = 10f64.powf(-9.0 + 9.0 * rng.next_f64());
+        let below = rank_below(v).expect("a positive value");
+        assert!(ranked(below) < ranked(v), "{below} ranks with {v}");
+        assert!(ranked(below * (1.0 - 1e-9)) < ranked(v));
+        assert_eq!(ranked(f64::from_bits(below.to_bits() + 1)), ranked(v));
+    }
+    for v in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        assert_eq!(rank_below(v), None, "{v}");
+    }
+}
