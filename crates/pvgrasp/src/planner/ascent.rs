@@ -115,7 +115,10 @@
 //! that one is refused for the hand), and outside the hull each trial's ε only as far as shows
 //! it no higher than the current value; and about 13 ms (both) with the supports of the grasp
 //! moved to made from its hull, built whole when it was measured (`Cuts::take_whole`), instead
-//! of a hull of their own.
+//! of a hull of their own. Outside the hull (the grasp not yet in force closure) the
+//! one-contact trials are measured lazily as well, best first, each only as far as shows it
+//! below the best measured: the bottle's k_cm = 0 Q3 plan 121 → 103 ms (`plan` medians of
+//! five, alternating), the teddy's within the noise.
 //!
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
@@ -288,11 +291,20 @@ pub(super) fn ranked(value: f64) -> f64 {
     }
 }
 
-/// The largest value that `ranked` puts below the positive finite `value` (`None` for any
-/// other): a candidate whose value is at most this is taken after one of `value`.
+/// The largest value that `ranked` puts below the finite nonzero `value` (`None` for any
+/// other): a candidate whose value is at most this is taken after one of `value`. (`ranked`
+/// clears low bits of the magnitude: below a positive value's class the next float down,
+/// below a negative one's the start of the next class out.)
 pub(super) fn rank_below(value: f64) -> Option<f64> {
-    let bits = ranked(value).to_bits().checked_sub(1)?;
-    (value.is_finite() && value > 0.0).then(|| f64::from_bits(bits))
+    let bits = ranked(value).to_bits();
+    let below = if value > 0.0 && value.is_finite() {
+        bits.checked_sub(1)?
+    } else if value < 0.0 && value.is_finite() {
+        bits.checked_add(1 << 16)?
+    } else {
+        return None;
+    };
+    Some(f64::from_bits(below)).filter(|b| b.is_finite())
 }
 
 /// The order candidates are taken in: by value (`ranked`), a bound before an exact value
@@ -458,6 +470,12 @@ impl Planner<'_> {
             let floor = value + 1e-6 * value.abs().max(1e-9);
             let improves = |q: f64| q.is_finite() && (!value.is_finite() || q > floor);
             let bounded = measure == Measure::Q3 && value > ON_BOUNDARY;
+            // outside the hull, Q3's one-contact trials are measured lazily too, best first
+            // (no bound: each ranks first until measured), each only as far as shows it below
+            // the best measured (`rank_below`; half of them or more improve, and each hull of
+            // the origin outside was built whole, 4 ms a stage of 24 on the teddy); the pair
+            // trials are all measured, their best `pair_candidates` kept by value
+            let lazy = measure == Measure::Q3 && !bounded && !pairs;
             // the facets' normals of the hull at the current grasp: a move of one contact
             // leaves the others' wrenches, so its least support over them is a close bound
             // (the support function's least over them, never below ε where the origin is inside
@@ -521,7 +539,9 @@ impl Planner<'_> {
             let exact = |m: &[(usize, usize)], least: f64| {
                 let (contacts, normals) = moved_to(m);
                 let penalty = penalty_moved(m);
-                if bounded {
+                if lazy {
+                    value_above(&contacts, &normals, least + penalty) - penalty
+                } else if bounded {
                     measured
                         .epsilon_above(
                             &contacts,
@@ -547,6 +567,13 @@ impl Planner<'_> {
                         || !keeps_order(&contacts, &c_m, &approach)
                     {
                         return None;
+                    }
+                    if lazy {
+                        return Some(Candidate {
+                            moves: m,
+                            value: f64::INFINITY,
+                            exact: false,
+                        });
                     }
                     let penalty = penalty_moved(&m);
                     let value = if bounded {
@@ -590,7 +617,9 @@ impl Planner<'_> {
                     } else {
                         (below, false)
                     };
-                    pending.push(c);
+                    if improves(c.value) {
+                        pending.push(c);
+                    }
                     continue;
                 }
                 c.value = exact(&c.moves, floor);

@@ -671,19 +671,29 @@ fn a_creased_contact_moves_off_its_crease() {
 }
 
 /// `rank_below(v)` is the largest value `ascent::ranked` puts below v: it and every value
-/// under it rank below v, the next value up ranks with v; none for values not positive.
+/// under it rank below v, the next value up ranks with v; none for 0 and values not finite.
 #[test]
 fn rank_below_is_the_top_of_the_rank_under() {
     use super::ascent::{rank_below, ranked};
     let mut rng = crate::rng::SplitMix64::new(11);
-    for _ in 0..1000 {
-        let v = 10f64.powf(-9.0 + 9.0 * rng.next_f64());
-        let below = rank_below(v).expect("a positive value");
-        assert!(ranked(below) < ranked(v), "{below} ranks with {v}");
-        assert!(ranked(below * (1.0 - 1e-9)) < ranked(v));
-        assert_eq!(ranked(f64::from_bits(below.to_bits() + 1)), ranked(v));
+    for i in 0..2000 {
+        let magnitude = 10f64.powf(-9.0 + 9.0 * rng.next_f64());
+        let v = if i % 2 == 0 { magnitude } else { -magnitude };
+        let below = rank_below(v).expect("a finite nonzero value");
+        assert!(
+            below < v && ranked(below) < ranked(v),
+            "{below} ranks with {v}"
+        );
+        let lower = below - 1e-9 * below.abs();
+        assert!(ranked(lower) < ranked(v), "{lower} ranks with {v}");
+        let next_up = if below > 0.0 {
+            f64::from_bits(below.to_bits() + 1)
+        } else {
+            f64::from_bits(below.to_bits() - 1)
+        };
+        assert_eq!(ranked(next_up), ranked(v), "{next_up} ranks below {v}");
     }
-    for v in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+    for v in [0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         assert_eq!(rank_below(v), None, "{v}");
     }
 }
