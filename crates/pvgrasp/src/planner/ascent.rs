@@ -285,22 +285,28 @@ struct Candidate {
 /// grasp), where ranked so they tie and the lower moves come first.
 pub(super) fn ranked(value: f64) -> f64 {
     if value.is_finite() {
-        f64::from_bits(value.to_bits() & !0xffff)
+        f64::from_bits(value.to_bits() & !RANK_CLASS)
     } else {
         value
     }
 }
+
+/// The mantissa bits `ranked` clears: values that differ only in them rank together.
+const RANK_CLASS: u64 = 0xffff;
 
 /// The largest value that `ranked` puts below the finite nonzero `value` (`None` for any
 /// other): a candidate whose value is at most this is taken after one of `value`. (`ranked`
 /// clears low bits of the magnitude: below a positive value's class the next float down,
 /// below a negative one's the start of the next class out.)
 pub(super) fn rank_below(value: f64) -> Option<f64> {
+    if !value.is_finite() {
+        return None;
+    }
     let bits = ranked(value).to_bits();
-    let below = if value > 0.0 && value.is_finite() {
+    let below = if value > 0.0 {
         bits.checked_sub(1)?
-    } else if value < 0.0 && value.is_finite() {
-        bits.checked_add(1 << 16)?
+    } else if value < 0.0 {
+        bits.checked_add(RANK_CLASS + 1)?
     } else {
         return None;
     };
@@ -393,9 +399,10 @@ impl Planner<'_> {
                 .and_then(|w| epsilon_above(&w, least))
                 .unwrap_or(f64::NEG_INFINITY)
         };
-        // the grasp's value; for Q3, only where it may be above `least` (else −∞): outside the
-        // wrench hull a value is ε itself, so a hull that shows ε at or below both `least` and
-        // the boundary is given up half built (`hull::convex_hull_above`), the same answers
+        // the grasp's value; for Q3, only where it may be above `least` (else −∞; all of it
+        // where `least` is NaN): outside the wrench hull a value is ε itself, so a hull that
+        // shows ε at or below both `least` and the boundary is given up half built
+        // (`hull::convex_hull_above`), the same answers
         let value_above = |p: &[Vec3], n: &[Vec3], least: f64| match measure {
             // where ε is 0 (the origin outside the wrench hull), how far outside it is; on the
             // hull's boundary, ε with cones twice as wide
@@ -579,10 +586,10 @@ impl Planner<'_> {
                     let value = if bounded {
                         // a hair below the floor, so that every trial that improves is kept
                         upper_bound(&m, floor + penalty - 1e-12 * floor.abs().max(1.0))
-                    } else if value.is_finite() {
-                        value_above(&contacts, &normals, floor + penalty)
                     } else {
-                        value_of(&contacts, &normals)
+                        // (the floor is NaN where the current value is not finite: each trial
+                        // measured whole, `value_above`)
+                        value_above(&contacts, &normals, floor + penalty)
                     } - penalty;
                     improves(value).then_some(Candidate {
                         moves: m,
@@ -610,20 +617,12 @@ impl Planner<'_> {
                     .filter(|c| c.exact)
                     .map(|c| c.value)
                     .fold(f64::NEG_INFINITY, f64::max);
-                if let Some(below) = rank_below(known).filter(|&b| b > floor) {
-                    let v = exact(&c.moves, below);
-                    (c.value, c.exact) = if v.is_finite() {
-                        (v, true)
-                    } else {
-                        (below, false)
-                    };
-                    if improves(c.value) {
-                        pending.push(c);
-                    }
-                    continue;
-                }
-                c.value = exact(&c.moves, floor);
-                c.exact = true;
+                let raised = rank_below(known).filter(|&b| b > floor);
+                let v = exact(&c.moves, raised.unwrap_or(floor));
+                (c.value, c.exact) = match raised {
+                    Some(below) if !v.is_finite() => (below, false),
+                    _ => (v, true),
+                };
                 if improves(c.value) {
                     pending.push(c);
                 }
