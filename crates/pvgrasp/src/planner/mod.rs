@@ -56,9 +56,8 @@ mod limits;
 mod starts;
 mod trail;
 pub(crate) use ascent::stage_moves;
-pub use ascent::Ascent;
 mod params;
-pub use params::{LengthUnit, PlannerParams};
+pub use params::{Ascent, LengthUnit, PlannerParams};
 
 pub use forces::{angle_about, contact_forces, ContactForces, Gains, GraspPlane};
 
