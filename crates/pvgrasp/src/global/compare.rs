@@ -1,6 +1,15 @@
 //! The paper's Table I (§VII-C): for each quality measure, its value at the local parallel
 //! result and at the global serial optimum, the largest distance d_M from a local contact to
 //! the nearest global contact, and the wall times of both methods.
+//!
+//! Where d_M is large the local climbs end on another local optimum, not near the global one:
+//! the search finds its optimum by refining 64 seeds (`GlobalOptions::refine`), where the
+//! local plan climbs from 8–10 starts. Measured on the teddy (searches of each row's measure
+//! with K candidates, no random grasps): the exhaustive stage's best subset alone reached
+//! 24–89% of the optimum, 16–48 mm from it, at K = 24 to 40; with the refinement, K = 20 came
+//! within 0–17 mm at k_cm = 0 (97–100%) but took 26, 52 and 640 ms for Q1, Q2 and Q3, as long
+//! as the whole local plan or longer, and at k_cm = 1 reached 77–93% (few of its subsets keep
+//! the plane through c_m).
 
 use super::{global_search, GlobalOptions, GlobalResult, Measure, SearchInput};
 use crate::camera::Camera;

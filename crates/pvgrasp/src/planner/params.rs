@@ -130,7 +130,9 @@ pub struct Ascent {
     /// IK restarts (besides the warm start) for the hand at a climb's trial; the planner's
     /// other IKs make 2. (1 against 2: the same values on all 30 rows of Table I over the teddy,
     /// the bottle and three corpus objects; most trials the hand refuses are out of its reach,
-    /// where every restart is spent.)
+    /// where every restart is spent. 0 halved the climbs' IK time, the bunny's k_cm = 0 Q1
+    /// plan 103 → 81 ms, but refused moves a restart finds the hand for: the teddy's k_cm = 0
+    /// Q2 1.622 → 1.444, 82% of the global optimum, and its k_cm = 1 Q2 0.941 → 0.892.)
     pub trial_restarts: usize,
     /// The crease (`Snapshot::crease_angle`, rad) above which a contact's normal is not
     /// trusted, and the measure's penalty per radian of crease above it at each contact
