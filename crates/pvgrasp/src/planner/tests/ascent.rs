@@ -224,6 +224,18 @@ fn a_start_followed_part_of_the_way_is_climbed_from_where_the_hand_last_held() {
     assert!(more > 0, "no start was followed only part of the way");
 }
 
+/// The default ascent climbing `measure` from the paper's grasp alone, without the crease
+/// penalty: the climb whose variants the tests below compare.
+fn one_start_no_crease(measure: crate::quality::Measure) -> Ascent {
+    Ascent {
+        starts: 1,
+        start_tilt: 0.0,
+        start_shift: 0.0,
+        crease_penalty: 0.0,
+        ..climbing(Some(measure))
+    }
+}
+
 /// The ascent widens its rings only where one ring has nothing better, so that (no crease
 /// penalty) it ends no lower than the one-ring climb — on a bumpy egg, whose dimples stop a
 /// one-ring climb, higher at least once.
@@ -233,11 +245,7 @@ fn wider_rings_never_end_lower_than_one_and_get_past_local_optima() {
     let (e, snap) = bumpy_egg();
     let plain = |max_ring: usize| Ascent {
         max_ring,
-        crease_penalty: 0.0,
-        starts: 1,
-        start_tilt: 0.0,
-        start_shift: 0.0,
-        ..climbing(Some(Measure::Q3))
+        ..one_start_no_crease(Measure::Q3)
     };
     let mut higher = 0;
     for (fingers, gains) in three_and_four_fingers() {
@@ -271,11 +279,7 @@ fn pair_moves_never_end_lower_and_climb_past_the_plane_constraint() {
     let with = |measure: Measure, pair_ring: usize| Ascent {
         max_ring: 1,
         pair_ring,
-        starts: 1,
-        start_tilt: 0.0,
-        start_shift: 0.0,
-        crease_penalty: 0.0,
-        ..climbing(Some(measure))
+        ..one_start_no_crease(measure)
     };
     let mut higher = 0;
     for (fingers, gains) in three_and_four_fingers() {
