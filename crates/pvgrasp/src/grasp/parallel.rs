@@ -25,6 +25,9 @@ enum Published {
     Start(Ellipsoid, Snapshot),
     /// The membrane after a step.
     Step(Snapshot),
+    /// The queries on the membrane at rest (its last step's), built on the membrane's thread
+    /// (`Planner::rest_on`).
+    Rest(Arc<SurfaceQuery>),
 }
 
 /// What the planner's thread passes on to the trajectory's.
@@ -120,15 +123,20 @@ fn run_planner(
         if opts.cancelled() {
             return Err(GraspError::Cancelled);
         }
-        if let Published::Step(snap) = message {
-            let t = Instant::now();
-            planner.step(&snap, false);
-            work += t.elapsed();
-            forward(&planner);
-            if opts.keeps(snap.step) {
-                kept.push(snap.clone());
+        match message {
+            Published::Step(snap) => {
+                let t = Instant::now();
+                planner.step(&snap, false);
+                work += t.elapsed();
+                forward(&planner);
+                if opts.keeps(snap.step) {
+                    kept.push(snap.clone());
+                }
+                last = snap;
             }
-            last = snap;
+            // after the last step: the planner has stepped on every snapshot before rest
+            Published::Rest(query) => planner.rest_on(query),
+            Published::Start(..) => {}
         }
     }
     if opts.keep_snapshots > 0 && kept.last().is_none_or(|k| k.step != last.step) {
@@ -212,7 +220,14 @@ pub(super) fn plan(
         let reconstructed =
             reconstruct_observed(views, table, &opts.reconstruction, &mut publisher)
                 .map(|r| (r, publisher.waiting));
-        // the membrane is at rest: closing the buffer tells the planner
+        // the membrane is at rest: its queries made here, where the planner would wait for
+        // them at its first step at rest, then closing the buffer tells the planner
+        if let (Ok((r, _)), Some(_), false) = (&reconstructed, &publisher.tx, opts.cancelled()) {
+            let params = opts.planner_params();
+            if let Some(q) = SurfaceQuery::at_rest(&r.membrane.snapshot(), &params) {
+                publisher.send(Published::Rest(Arc::new(q)));
+            }
+        }
         drop(publisher);
         let planned = join(planner);
         (reconstructed, planned, join(trajectory))

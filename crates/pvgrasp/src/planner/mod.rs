@@ -552,26 +552,6 @@ impl<'h> Planner<'h> {
         }
     }
 
-    /// The queries on `snap`, the surface at rest (built once).
-    fn rest_surface(&mut self, snap: &Snapshot) -> Option<std::sync::Arc<surface::SurfaceQuery>> {
-        if self.rest.as_ref().is_none_or(|q| q.step() != snap.step) {
-            // the climbs ask every point's crease
-            self.rest = if self.params.ascent.measure.is_some() {
-                surface::SurfaceQuery::with_creases(snap)
-            } else {
-                surface::SurfaceQuery::new(snap)
-            }
-            .map(std::sync::Arc::new);
-        }
-        self.rest.clone()
-    }
-
-    /// The queries on the surface at rest, once the planner has stepped on it (the trajectory
-    /// generator holds its samples there at δ_f, see `TrajectoryGenerator::hold_on`).
-    pub fn surface_at_rest(&self) -> Option<std::sync::Arc<SurfaceQuery>> {
-        self.rest.clone()
-    }
-
     /// The final grasp (the last of the history).
     pub fn final_grasp(&self) -> Option<&Grasp> {
         self.history.last()

@@ -2,11 +2,13 @@
 //! refinement's moves), and the standoff along a normal that keeps a point δ_f from the whole
 //! surface (the fingertips' targets).
 
+use super::{Planner, PlannerParams};
 use crate::membrane::Snapshot;
 use crate::Vec3;
 use parry3d_f64::math::Vector as PVec;
 use parry3d_f64::query::{PointQuery, PointQueryWithLocation};
 use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+use std::sync::Arc;
 
 /// The surface point closest to a point, from [`SurfaceQuery::project`].
 #[derive(Clone, Copy, Debug)]
@@ -56,6 +58,16 @@ impl SurfaceQuery {
                 let _ = q.creases.set(creases);
             })
         })
+    }
+
+    /// The queries the planner asks on `snap`, the surface at rest, with `params`: with every
+    /// point's crease when the ascent climbs (`with_creases`), else without (`new`).
+    pub fn at_rest(snap: &Snapshot, params: &PlannerParams) -> Option<Self> {
+        if params.ascent.measure.is_some() {
+            Self::with_creases(snap)
+        } else {
+            Self::new(snap)
+        }
     }
 
     fn build(snap: &Snapshot) -> Option<Self> {
@@ -201,4 +213,33 @@ pub(crate) fn crease_angles(snap: &Snapshot) -> Vec<f64> {
     (0..snap.positions.len())
         .map(|k| snap.crease_angle(k))
         .collect()
+}
+
+impl Planner<'_> {
+    /// The queries on `snap`, the surface at rest (`SurfaceQuery::at_rest`): those given to
+    /// `rest_on` when they are of its step, else built here, once.
+    pub(super) fn rest_surface(&mut self, snap: &Snapshot) -> Option<Arc<SurfaceQuery>> {
+        if self.rest.as_ref().is_none_or(|q| q.step() != snap.step) {
+            self.rest = SurfaceQuery::at_rest(snap, &self.params).map(Arc::new);
+        }
+        self.rest.clone()
+    }
+
+    /// Gives the planner the queries on the surface at rest built elsewhere
+    /// (`SurfaceQuery::at_rest` with this planner's parameters), to be called after its last
+    /// step on the surface still forming and before its first at rest: the parallel pipeline's
+    /// membrane thread builds them as soon as the membrane is at rest (3–6 ms on the teddy,
+    /// most of it parry's tree), while the planner still steps on the snapshots buffered, where
+    /// the planner's first step at rest would otherwise wait for them. Queries of another step
+    /// than the surface at rest's are built again there.
+    pub fn rest_on(&mut self, query: Arc<SurfaceQuery>) {
+        self.rest = Some(query);
+    }
+
+    /// The queries on the surface at rest, once the planner has stepped on it or been given them
+    /// (the trajectory generator holds its samples there at δ_f, see
+    /// `TrajectoryGenerator::hold_on`).
+    pub fn surface_at_rest(&self) -> Option<Arc<SurfaceQuery>> {
+        self.rest.clone()
+    }
 }
