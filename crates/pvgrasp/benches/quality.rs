@@ -1,8 +1,9 @@
 //! Q3 (the exact 6-D hull of the cone wrenches) of grasps with 3 and 4 contacts, 8 cone edges:
-//! the target is below 1 ms per grasp. Also Q1 and Q2 (one SVD).
+//! the target is below 1 ms per grasp. Also Q1 and Q2 (one SVD), and Q1 measured above
+//! a floor twice its value (a climb's trial refused by GᵀG's factorisation, no SVD).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use pvgrasp::quality::{cone_wrenches, epsilon, grasp_quality, QualityOptions};
+use pvgrasp::quality::{cone_wrenches, epsilon, grasp_quality, Measure, QualityOptions};
 use pvgrasp::Vec3;
 
 /// `n` contacts round a 4 cm sphere, a little off the equator, normals radial.
@@ -28,6 +29,19 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("q1 q2 q3 {n} contacts"), |b| {
             b.iter(|| grasp_quality(&p, &normals, &Vec3::zeros(), 0.04, &opts).unwrap())
         });
+        // the normals turned off the radial (else the torques vanish and G has rank 3)
+        let o = Vec3::zeros();
+        let tilted: Vec<Vec3> = normals
+            .iter()
+            .map(|v: &Vec3| (v + Vec3::z().cross(v) * 0.4 + Vec3::z() * 0.2).normalize())
+            .collect();
+        let q1 = Measure::Q1.evaluate(&p, &tilted, &o, 0.04, &opts).unwrap();
+        assert!(q1 > 1e-3, "{q1}");
+        for (label, least) in [("none", f64::NEG_INFINITY), ("twice the value", 2.0 * q1)] {
+            c.bench_function(&format!("q1 {n} contacts above a floor ({label})"), |b| {
+                b.iter(|| Measure::Q1.evaluate_above(&p, &tilted, &o, 0.04, &opts, least))
+            });
+        }
     }
 }
 

@@ -360,3 +360,58 @@ fn the_support_bound_over_any_directions_is_never_below_q3() {
     }
     assert!(checked >= 5, "only {checked} grasps in force closure");
 }
+
+/// Q1 and Q2 measured only above a floor (`Measure::evaluate_above`, the climbs' trials): the
+/// value itself, bit for bit, or −∞ only where the value is at or below the floor — over
+/// random grasps of 1 to 7 contacts, near-singular ones (two contacts 1 µm apart) among them,
+/// and floors from far below the value to far above it, some within 1e-7 of it. And it does
+/// refuse: every well-conditioned grasp whose floor is twice its value.
+#[test]
+fn q1_and_q2_above_a_floor_are_the_value_or_a_certain_refusal() {
+    use pvgrasp::quality::Measure;
+    let mut rng = SplitMix64::new(29);
+    let (rho, opts) = (0.07, QualityOptions::default());
+    let (mut refused, mut clear_cut) = (0, 0);
+    for trial in 0..600 {
+        let n = 1 + trial % 7;
+        let (mut p, mut normals, c) = random_grasp(&mut rng, n);
+        if trial % 5 == 4 && n >= 2 {
+            p[1] = p[0] + Vec3::new(1e-6, 0.0, 0.0);
+            normals[1] = normals[0];
+        }
+        for measure in [Measure::Q1, Measure::Q2] {
+            let value = measure.evaluate(&p, &normals, &c, rho, &opts).unwrap();
+            let near = [1.0 - 1e-7, 1.0 - 1e-12, 1.0, 1.0 + 1e-12, 1.0 + 1e-7];
+            let factors = [0.0, 0.5, 0.999, 1.001, 2.0, 10.0];
+            for f in near.iter().chain(&factors) {
+                let least = value * f;
+                let above = measure
+                    .evaluate_above(&p, &normals, &c, rho, &opts, least)
+                    .unwrap();
+                if above == f64::NEG_INFINITY {
+                    assert!(
+                        value <= least,
+                        "{trial} {measure:?}: {value} refused at {least}"
+                    );
+                    refused += 1;
+                } else {
+                    assert_eq!(above.to_bits(), value.to_bits(), "{trial} {measure:?}");
+                }
+            }
+            let [q1, _] = [Measure::Q1, Measure::Q2]
+                .map(|m| m.evaluate(&p, &normals, &c, rho, &opts).unwrap());
+            if n <= 6 && q1 > 1e-2 {
+                clear_cut += 1;
+                let at_twice = measure
+                    .evaluate_above(&p, &normals, &c, rho, &opts, 2.0 * value)
+                    .unwrap();
+                assert_eq!(
+                    at_twice,
+                    f64::NEG_INFINITY,
+                    "{trial} {measure:?}: not refused"
+                );
+            }
+        }
+    }
+    assert!(clear_cut >= 200 && refused >= 400, "{clear_cut} {refused}");
+}

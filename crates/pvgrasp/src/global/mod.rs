@@ -296,6 +296,34 @@ impl SearchInput<'_> {
         }
     }
 
+    /// `bound`, or −∞ where Q1 or Q2 is certainly at or below `least` (without the singular
+    /// values, `Measure::evaluate_above`): the refinement's trials, kept only above the grasp
+    /// refined.
+    fn bound_above(
+        &self,
+        points: &[usize],
+        opts: &GlobalOptions,
+        directions: &[[f64; 6]],
+        least: f64,
+    ) -> f64 {
+        match opts.measure {
+            Measure::Q1 | Measure::Q2 => {
+                let (p, n) = self.contacts(points);
+                opts.measure
+                    .evaluate_above(
+                        &p,
+                        &n,
+                        &self.center_of_mass,
+                        self.max_radius,
+                        &opts.quality,
+                        least,
+                    )
+                    .unwrap_or(0.0)
+            }
+            Measure::Q3 => self.bound(points, opts, directions),
+        }
+    }
+
     /// The grasp at `points` (fingers' order) if the hand fits it: measured.
     fn score(&self, points: &[usize], opts: &GlobalOptions) -> Option<Scored> {
         let hand = self.hand_at(points, opts)?;

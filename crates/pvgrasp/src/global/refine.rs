@@ -129,7 +129,7 @@ pub(super) fn best_fitting(
     };
     let mut ranked: Vec<(f64, Vec<usize>)> = trials
         .into_par_iter()
-        .map(|p| (input.bound(&p, opts, &directions), p))
+        .map(|p| (input.bound_above(&p, opts, &directions, best.value), p))
         .filter(|(b, _)| *b > best.value)
         .collect();
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.cmp(&b.1)));

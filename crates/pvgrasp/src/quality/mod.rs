@@ -20,6 +20,7 @@
 //! and by rotations that permute the axes (with signs), not by every rotation; Q1 and Q2 are
 //! unchanged by every rigid motion.
 
+mod gram;
 pub mod hull;
 mod memo;
 mod support;
@@ -113,6 +114,31 @@ impl Measure {
                 .ok()
                 .map(|w| epsilon(&w)),
         }
+    }
+
+    /// `evaluate`, or −∞ where Q1 or Q2 is certainly at or below `least` (the same decision
+    /// as the value's, `gram`): a climb's trials measured only to keep those above the current
+    /// value, without the singular values of those that are not. Q3 as `evaluate`.
+    pub fn evaluate_above(
+        &self,
+        positions: &[Vec3],
+        normals: &[Vec3],
+        center: &Vec3,
+        radius: f64,
+        opts: &QualityOptions,
+        least: f64,
+    ) -> Option<f64> {
+        let q1 = match self {
+            Measure::Q1 => true,
+            Measure::Q2 => false,
+            Measure::Q3 => return self.evaluate(positions, normals, center, radius, opts),
+        };
+        let c = Contacts::new(positions, normals, center, radius).ok()?;
+        if gram::at_most(&c, q1, least) {
+            return Some(f64::NEG_INFINITY);
+        }
+        let (q1_value, q2_value) = frictionless_of(&c);
+        Some(if q1 { q1_value } else { q2_value })
     }
 }
 
