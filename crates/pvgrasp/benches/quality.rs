@@ -39,7 +39,7 @@ fn bench(c: &mut Criterion) {
         assert!(q1 > 1e-3, "{q1}");
         for (label, least) in [("none", f64::NEG_INFINITY), ("twice the value", 2.0 * q1)] {
             c.bench_function(&format!("q1 {n} contacts above a floor ({label})"), |b| {
-                b.iter(|| Measure::Q1.evaluate_above(&p, &tilted, &o, 0.04, &opts, least))
+                b.iter(|| Measure::Q1.frictionless_above(&p, &tilted, &o, 0.04, least))
             });
         }
     }

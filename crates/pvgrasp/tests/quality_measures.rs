@@ -361,7 +361,7 @@ fn the_support_bound_over_any_directions_is_never_below_q3() {
     assert!(checked >= 5, "only {checked} grasps in force closure");
 }
 
-/// Q1 and Q2 measured only above a floor (`Measure::evaluate_above`, the climbs' trials): the
+/// Q1 and Q2 measured only above a floor (`Measure::frictionless_above`, the climbs' trials): the
 /// value itself, bit for bit, or −∞ only where the value is at or below the floor — over
 /// random grasps of 1 to 7 contacts, near-singular ones (two contacts 1 µm apart) among them,
 /// and floors from far below the value to far above it, some within 1e-7 of it. And it does
@@ -386,7 +386,7 @@ fn q1_and_q2_above_a_floor_are_the_value_or_a_certain_refusal() {
             for f in near.iter().chain(&factors) {
                 let least = value * f;
                 let above = measure
-                    .evaluate_above(&p, &normals, &c, rho, &opts, least)
+                    .frictionless_above(&p, &normals, &c, rho, least)
                     .unwrap();
                 if above == f64::NEG_INFINITY {
                     assert!(
@@ -403,7 +403,7 @@ fn q1_and_q2_above_a_floor_are_the_value_or_a_certain_refusal() {
             if n <= 6 && q1 > 1e-2 {
                 clear_cut += 1;
                 let at_twice = measure
-                    .evaluate_above(&p, &normals, &c, rho, &opts, 2.0 * value)
+                    .frictionless_above(&p, &normals, &c, rho, 2.0 * value)
                     .unwrap();
                 assert_eq!(
                     at_twice,

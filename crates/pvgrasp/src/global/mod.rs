@@ -297,7 +297,7 @@ impl SearchInput<'_> {
     }
 
     /// `bound`, or −∞ where Q1 or Q2 is certainly at or below `least` (without the singular
-    /// values, `Measure::evaluate_above`): the refinement's trials, kept only above the grasp
+    /// values, `Measure::frictionless_above`): the refinement's trials, kept only above the grasp
     /// refined.
     fn bound_above(
         &self,
@@ -310,14 +310,7 @@ impl SearchInput<'_> {
             Measure::Q1 | Measure::Q2 => {
                 let (p, n) = self.contacts(points);
                 opts.measure
-                    .evaluate_above(
-                        &p,
-                        &n,
-                        &self.center_of_mass,
-                        self.max_radius,
-                        &opts.quality,
-                        least,
-                    )
+                    .frictionless_above(&p, &n, &self.center_of_mass, self.max_radius, least)
                     .unwrap_or(0.0)
             }
             Measure::Q3 => self.bound(points, opts, directions),

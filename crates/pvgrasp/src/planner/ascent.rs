@@ -288,7 +288,7 @@ impl Planner<'_> {
         // `least` is NaN): for Q3 outside the wrench hull a value is ε itself, so a hull that
         // shows ε at or below both `least` and the boundary is given up half built
         // (`hull::convex_hull_above`), the same answers; Q1 and Q2 without the singular values
-        // where GᵀG's factorisation shows them below (`Measure::evaluate_above`)
+        // where GᵀG's factorisation shows them below (`Measure::frictionless_above`)
         let value_above = |p: &[Vec3], n: &[Vec3], least: f64| match measure {
             // where ε is 0 (the origin outside the wrench hull), how far outside it is; on the
             // hull's boundary, ε with cones twice as wide
@@ -306,7 +306,7 @@ impl Planner<'_> {
                 }
             }
             _ => measure
-                .evaluate_above(p, n, &c_m, rho, &ascent.quality, least)
+                .frictionless_above(p, n, &c_m, rho, least)
                 .unwrap_or(0.0),
         };
         let value_of = |p: &[Vec3], n: &[Vec3]| value_above(p, n, f64::NEG_INFINITY);

@@ -104,34 +104,31 @@ impl Measure {
         opts: &QualityOptions,
     ) -> Option<f64> {
         match self {
-            Measure::Q1 => frictionless_quality(positions, normals, center, radius)
-                .ok()
-                .map(|q| q.0),
-            Measure::Q2 => frictionless_quality(positions, normals, center, radius)
-                .ok()
-                .map(|q| q.1),
+            Measure::Q1 | Measure::Q2 => {
+                self.frictionless_above(positions, normals, center, radius, f64::NEG_INFINITY)
+            }
             Measure::Q3 => cone_wrenches(positions, normals, center, radius, opts)
                 .ok()
                 .map(|w| epsilon(&w)),
         }
     }
 
-    /// `evaluate`, or −∞ where Q1 or Q2 is certainly at or below `least` (the same decision
-    /// as the value's, `gram`): a climb's trials measured only to keep those above the current
-    /// value, without the singular values of those that are not. Q3 as `evaluate`.
-    pub fn evaluate_above(
+    /// Q1 or Q2 as `evaluate`, or −∞ where it is certainly at or below `least` (the same
+    /// decision as the value's, `gram`): a climb's trials measured only to keep those above the
+    /// current value, without the singular values of those that are not. `None` for Q3, whose
+    /// hull has a floor of its own (`epsilon_above`).
+    pub fn frictionless_above(
         &self,
         positions: &[Vec3],
         normals: &[Vec3],
         center: &Vec3,
         radius: f64,
-        opts: &QualityOptions,
         least: f64,
     ) -> Option<f64> {
         let q1 = match self {
             Measure::Q1 => true,
             Measure::Q2 => false,
-            Measure::Q3 => return self.evaluate(positions, normals, center, radius, opts),
+            Measure::Q3 => return None,
         };
         let c = Contacts::new(positions, normals, center, radius).ok()?;
         if gram::at_most(&c, q1, least) {
