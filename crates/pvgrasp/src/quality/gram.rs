@@ -9,8 +9,8 @@
 //! - Q1 = σ_min ≤ `least` where A − t I is not positive definite, t = least² (1 − 1e-6) −
 //!   1e-9 tr A: then λ_min(A) ≤ t + ‖E‖, E the factorisation's backward error (‖E‖ ≲ n² ε tr A,
 //!   about 1e-14 tr A), so σ_min < least (1 − 5e-7), where the singular values err by about
-//!   ε σ_max. Where t ≤ 0 (a floor within 3e-5 of the largest singular value's scale over
-//!   ‖G‖) nothing is refused.
+//!   ε σ_max. Where t ≤ 0 (a floor below about 3e-5 ‖G‖_F, ‖G‖_F² = tr A) nothing is
+//!   refused.
 //! - Q2 = sqrt(det A) ≤ `least` where det A, the product of the factorisation's pivots, is below
 //!   least² (1 − 1e-6), and A − 1e-6 tr A · I is positive definite: then λ_min(A) ≥ 1e-6 tr A
 //!   (less ‖E‖), and the product's relative error, about n ‖E‖ / λ_min, is below 1e-7. Where
