@@ -139,10 +139,17 @@ impl SurfaceQuery {
     /// points asked lie about `radius` from the surface, where the pruned search looks at a
     /// few boxes where the full one descends to the nearest triangle).
     pub fn nearer_than(&self, p: &Vec3, radius: f64) -> bool {
+        self.distance_within(p, radius).is_some()
+    }
+
+    /// The distance from `p` (m) to the surface where it is below `radius` (m), inside or out
+    /// (the search of `nearer_than`).
+    fn distance_within(&self, p: &Vec3, radius: f64) -> Option<f64> {
         let q = PVec::new(p.x, p.y, p.z);
         self.mesh
             .project_local_point_with_max_dist(q, false, radius)
-            .is_some_and(|proj| (q - proj.point).length() < radius)
+            .map(|proj| (q - proj.point).length())
+            .filter(|&d| d < radius)
     }
 
     /// The offset t ≥ `delta` (m) along the unit normal `v` at the surface point `p` at which
@@ -183,29 +190,60 @@ impl SurfaceQuery {
     }
 
     /// `standoff`, or `None` when no offset up to 2 `delta` clears the surface.
+    ///
+    /// Each offset t asked is short where p + t v is nearer the surface than `delta` − 0.1 mm.
+    /// The distance is 1-Lipschitz along the unit `v`, so an offset within (that radius − d) of
+    /// one found short at distance d (less 1 nm, far past rounding) is short too, without a
+    /// query: the same answers for a sixth fewer queries (the teddy's k_cm = 0 Q1 and Q2 plans
+    /// asked about 4 a standoff, 8,463 and 10,981 in all, now 7,001 and 8,888; their plans
+    /// about 2 ms faster). Knowing each query's distance a quarter δ past the radius too, to
+    /// skip the offsets certainly not short, saved a few queries more and no time.
     fn clear_standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> Option<f64> {
-        let short = |t: f64| self.nearer_than(&(p + v * t), delta - 1e-4);
-        if !short(delta) {
-            return Some(delta);
-        }
-        let (mut lo, mut hi) = (delta, delta);
-        while short(hi) {
-            lo = hi;
-            hi += 0.25 * delta;
-            if hi > 2.0 * delta {
-                return None;
+        let radius = delta - 1e-4;
+        // the last offset found short, and an upper bound of its distance (m)
+        let mut near: Option<(f64, f64)> = None;
+        let short = |t: f64| {
+            if let Some((t0, d0)) = near {
+                let d = d0 + (t - t0).abs();
+                if d < radius - 1e-9 {
+                    near = Some((t, d));
+                    return true;
+                }
             }
-        }
-        while hi - lo > 1e-4 {
-            let mid = 0.5 * (lo + hi);
-            if short(mid) {
-                lo = mid;
-            } else {
-                hi = mid;
+            let found = self.distance_within(&(p + v * t), radius);
+            if let Some(d) = found {
+                near = Some((t, d));
             }
-        }
-        Some(hi)
+            found.is_some()
+        };
+        first_clear_offset(delta, short)
     }
+}
+
+/// The standoff's search, given whether each offset t (m) is `short` (nearer the surface than
+/// δ − 0.1 mm): `delta` if that is not short, else the first offset not short, marched to in
+/// steps of a quarter `delta` and bisected to 0.1 mm; `None` past 2 `delta`.
+pub(super) fn first_clear_offset(delta: f64, mut short: impl FnMut(f64) -> bool) -> Option<f64> {
+    if !short(delta) {
+        return Some(delta);
+    }
+    let (mut lo, mut hi) = (delta, delta);
+    while short(hi) {
+        lo = hi;
+        hi += 0.25 * delta;
+        if hi > 2.0 * delta {
+            return None;
+        }
+    }
+    while hi - lo > 1e-4 {
+        let mid = 0.5 * (lo + hi);
+        if short(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(hi)
 }
 
 /// `Snapshot::crease_angle` (rad) at every grid point of `snap`.

@@ -311,3 +311,37 @@ fn on_an_egg_k_cm_0_takes_the_grasp_to_a_larger_section_away_from_c_m() {
 }
 
 mod ascent;
+
+/// The standoff's offsets skipped by the distance's Lipschitz bound (`SurfaceQuery::standoff`)
+/// give the standoff of the plain search, a query at every offset, to the bit: at every grid
+/// point of a cylinder (its rims creased, where the search runs past δ_f) and of a pinched
+/// ellipsoid, for δ_f of 5, 20 and 40 mm.
+#[test]
+fn the_standoff_skipping_offsets_is_the_plain_search_to_the_bit() {
+    let plain = |q: &SurfaceQuery, p: &Vec3, v: &Vec3, delta: f64| -> f64 {
+        let short = |t: f64| q.nearer_than(&(p + v * t), delta - 1e-4);
+        surface::first_clear_offset(delta, short).unwrap_or(2.0 * delta)
+    };
+    let e = ellipsoid(Vec3::new(0.0, 0.0, 0.08), Vec3::new(0.08, 0.05, 0.05));
+    let c = e.centre;
+    let pinched = move |p: &Vec3| c + (p - c) * (1.0 - 0.5 * (-((p.z - c.z) / 0.02).powi(2)).exp());
+    let mut beyond = 0;
+    for snap in [
+        surface(&e, onto_cylinder(c, 0.04, 0.12)),
+        surface(&e, pinched),
+    ] {
+        let q = SurfaceQuery::new(&snap).unwrap();
+        for delta in [0.005, 0.02, 0.04] {
+            for (p, v) in snap.positions.iter().zip(&snap.normals) {
+                let expected = plain(&q, p, v, delta);
+                beyond += usize::from(expected > delta);
+                assert_eq!(
+                    q.standoff(p, v, delta).to_bits(),
+                    expected.to_bits(),
+                    "{p:?}"
+                );
+            }
+        }
+    }
+    assert!(beyond > 100, "only {beyond} standoffs past δ_f");
+}
