@@ -142,9 +142,13 @@ pub(super) fn best_fitting(
         }
         let scored: Vec<Scored> = chunk
             .par_iter()
-            .filter_map(|(_, p)| {
-                // (of equal values the lowest points are kept); measured once, then the hand
-                let value = input.value_above(p, opts, best.value)?;
+            .filter_map(|(bound, p)| {
+                // (of equal values the lowest points are kept); measured once (Q1 and Q2 are
+                // their own bound, already above the grasp refined), then the hand
+                let value = match opts.measure {
+                    Measure::Q3 => input.value_above(p, opts, best.value)?,
+                    Measure::Q1 | Measure::Q2 => *bound,
+                };
                 (value >= floor).then_some(())?;
                 let hand = input.hand_at(p, opts)?;
                 Some(Scored {

@@ -24,7 +24,7 @@ fn gram(c: &Contacts) -> ([[f64; 6]; 6], f64) {
     let n = c.normals.len();
     let mut columns = [[0.0; 6]; 6];
     for (i, column) in columns.iter_mut().enumerate().take(n) {
-        *column = c.wrench(i, &(-c.normals[i]));
+        *column = c.frictionless_column(i);
     }
     let mut a = [[0.0; 6]; 6];
     for i in 0..n {

@@ -206,6 +206,11 @@ impl<'a> Contacts<'a> {
         let torque = (self.positions[i] - self.center).cross(f) / self.radius;
         [f.x, f.y, f.z, torque.x, torque.y, torque.z]
     }
+
+    /// Column i of the frictionless grasp matrix G: the wrench of a unit force along −n_i.
+    fn frictionless_column(&self, i: usize) -> [f64; 6] {
+        self.wrench(i, &(-self.normals[i]))
+    }
 }
 
 /// The frictionless grasp matrix G (6 × n_f; see the module docs) of contacts at `positions`
@@ -223,7 +228,8 @@ pub fn grasp_matrix(
 
 fn matrix_of(c: &Contacts) -> DMatrix<f64> {
     let n = c.normals.len();
-    DMatrix::from_fn(6, n, |r, i| c.wrench(i, &(-c.normals[i]))[r])
+    let columns: Vec<[f64; 6]> = (0..n).map(|i| c.frictionless_column(i)).collect();
+    DMatrix::from_fn(6, n, |r, i| columns[i][r])
 }
 
 /// The wrenches w_ij of the linearised friction cones (see the module docs), contact by contact.
