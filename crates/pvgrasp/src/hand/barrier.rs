@@ -9,6 +9,7 @@
 //! the damped pseudo-inverse of the finger's Jacobian: the direction is (J⁺)ᵀ ∇_q d, the
 //! fingertip motion that increases d fastest. Forces are in newtons, world frame.
 
+use super::chain::manipulability_of;
 use super::Hand;
 use crate::Vec3;
 use nalgebra::{DMatrix, DVector, Isometry3};
@@ -149,7 +150,7 @@ pub fn barriers(
                 }
             }
             // singular configurations
-            let w = finger.chain.manipulability(q) / finger.typical_manipulability;
+            let w = manipulability_of(&jac) / finger.typical_manipulability;
             let s = shape(w, gains.singularity_margin);
             if s > 0.0 {
                 // differences within the joint limits: at a limit that straightens the finger

@@ -224,9 +224,7 @@ impl Chain {
     /// The manipulability index w = √det(J Jᵀ) (m³ for revolute joints): zero at a singular
     /// configuration, larger the farther from one.
     pub fn manipulability(&self, q: &DVector<f64>) -> f64 {
-        let (_, j) = self.jacobian(q);
-        let jjt: Matrix3<f64> = (&j * j.transpose()).fixed_view::<3, 3>(0, 0).into_owned();
-        jjt.determinant().max(0.0).sqrt()
+        manipulability_of(&self.jacobian(q).1)
     }
 
     /// `q` moved into the joint limits.
@@ -385,6 +383,15 @@ impl Chain {
             iterations: opts.max_iterations,
         }
     }
+}
+
+/// The manipulability index w = √det(J Jᵀ) of a finger's position Jacobian `jacobian` (3 × n,
+/// m/rad; `Chain::jacobian`), for a caller that has the Jacobian already.
+pub fn manipulability_of(jacobian: &DMatrix<f64>) -> f64 {
+    let jjt: Matrix3<f64> = (jacobian * jacobian.transpose())
+        .fixed_view::<3, 3>(0, 0)
+        .into_owned();
+    jjt.determinant().max(0.0).sqrt()
 }
 
 /// The buffers of `Chain::descend`, made once per `Chain::inverse` for all its starts.

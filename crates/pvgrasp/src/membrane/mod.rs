@@ -135,10 +135,13 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
-    /// The enclosed volume (m³) and volume centroid c_m (m) of the surface.
+    /// The enclosed volume (m³) and volume centroid c_m (m) of the surface (the planner asks it
+    /// of every state: no copy of the mesh).
     pub fn volume_centroid(&self) -> (f64, Vec3) {
-        let mesh = self.mesh();
-        crate::mesh::measure::closed_surface_volume_centroid(&mesh, 0..mesh.triangles.len())
+        crate::mesh::measure::closed_triangles_volume_centroid(
+            &self.positions,
+            self.grid.triangles(),
+        )
     }
 
     /// The closed triangle mesh of the surface (m).

@@ -5,12 +5,13 @@ use crate::rng::SplitMix64;
 use crate::Vec3;
 use std::ops::Range;
 
-/// Six times the signed volume enclosed by the triangles in `range` (divergence theorem).
-fn six_signed_volume(mesh: &Mesh, range: Range<usize>) -> (f64, Vec3) {
+/// Six times the signed volume enclosed by `triangles` (indices into `vertices`, m), and 24
+/// times its first moment (divergence theorem).
+fn six_signed_volume(vertices: &[Vec3], triangles: &[[u32; 3]]) -> (f64, Vec3) {
     let mut v6 = 0.0;
     let mut m24 = Vec3::zeros();
-    for t in range {
-        let [a, b, c] = mesh.corners(t);
+    for t in triangles {
+        let [a, b, c] = t.map(|i| vertices[i as usize]);
         let d = a.dot(&b.cross(&c));
         v6 += d;
         m24 += d * (a + b + c);
@@ -20,13 +21,19 @@ fn six_signed_volume(mesh: &Mesh, range: Range<usize>) -> (f64, Vec3) {
 
 /// Signed volume enclosed by one part (m³): positive when wound counter-clockwise outside.
 pub fn signed_volume_of_part(mesh: &Mesh, range: Range<usize>) -> f64 {
-    six_signed_volume(mesh, range).0 / 6.0
+    six_signed_volume(&mesh.vertices, &mesh.triangles[range]).0 / 6.0
 }
 
 /// Volume (m³) and volume centroid (m) of a single closed surface, by the divergence theorem.
 /// Exact for a closed surface of any orientation; meaningless for an open one.
 pub fn closed_surface_volume_centroid(mesh: &Mesh, range: Range<usize>) -> (f64, Vec3) {
-    let (v6, m24) = six_signed_volume(mesh, range);
+    closed_triangles_volume_centroid(&mesh.vertices, &mesh.triangles[range])
+}
+
+/// [`closed_surface_volume_centroid`] of the closed surface of `triangles` (indices into
+/// `vertices`, m), without a [`Mesh`] of them.
+pub fn closed_triangles_volume_centroid(vertices: &[Vec3], triangles: &[[u32; 3]]) -> (f64, Vec3) {
+    let (v6, m24) = six_signed_volume(vertices, triangles);
     if v6 == 0.0 {
         return (0.0, Vec3::zeros());
     }
