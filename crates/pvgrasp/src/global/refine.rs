@@ -85,7 +85,7 @@ pub(super) fn refinement_trials(
         .into_iter()
         .map(|m| {
             let mut p = points.to_vec();
-            for (i, k) in m {
+            for &(i, k) in m.iter() {
                 p[i] = k;
             }
             p

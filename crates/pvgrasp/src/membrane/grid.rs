@@ -124,23 +124,47 @@ impl Grid {
     /// The points `r` rings out from point `k`: those whose fewest steps from `k` through
     /// `ring`s is `r` (`r` = 1: `ring(k)`; `r` = 0: `k`), in increasing index order.
     pub fn ring_at(&self, k: usize, r: usize) -> Vec<usize> {
-        let mut seen = vec![false; self.len()];
-        seen[k] = true;
-        let mut layer = vec![k];
-        for _ in 0..r {
-            let mut next = Vec::new();
-            for &a in &layer {
-                for b in self.ring(a) {
-                    if !seen[b] {
-                        seen[b] = true;
-                        next.push(b);
+        if r == 0 {
+            return vec![k];
+        }
+        self.rings_within(k, r).pop().unwrap_or_default()
+    }
+
+    /// `ring_at(k, 1)` … `ring_at(k, r)`, in one walk out from `k` (the climbs ask every ring
+    /// out to `r` at once).
+    pub fn rings_within(&self, k: usize, r: usize) -> Vec<Vec<usize>> {
+        thread_local! {
+            /// Which points the walk has met, all false between walks (the climbs walk rings
+            /// thousands of times a plan: no grid-sized allocation each).
+            static SEEN: std::cell::RefCell<Vec<bool>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        SEEN.with_borrow_mut(|seen| {
+            if seen.len() < self.len() {
+                seen.resize(self.len(), false);
+            }
+            seen[k] = true;
+            let mut rings: Vec<Vec<usize>> = Vec::with_capacity(r);
+            for _ in 0..r {
+                let mut next = Vec::new();
+                for &a in rings.last().map_or(&[k][..], |l| l.as_slice()) {
+                    for b in self.ring(a) {
+                        if !seen[b] {
+                            seen[b] = true;
+                            next.push(b);
+                        }
                     }
                 }
+                rings.push(next);
             }
-            layer = next;
-        }
-        layer.sort_unstable();
-        layer
+            seen[k] = false;
+            for &b in rings.iter().flatten() {
+                seen[b] = false;
+            }
+            for ring in &mut rings {
+                ring.sort_unstable();
+            }
+            rings
+        })
     }
 
     /// The triangles of the closed surface (poles as fans), wound outward.
@@ -213,6 +237,16 @@ mod tests {
                     j: (10 + dj) as usize,
                 };
                 assert!(all.contains(&g.index(p).unwrap()));
+            }
+        }
+        // the rings of one walk are the rings one at a time, near a pole and at one too, and a
+        // walk leaves nothing behind for the next
+        for k in [k, g.index(GridPoint::Grid { i: 3, j: 1 }).unwrap(), 0] {
+            let rings = g.rings_within(k, 6);
+            assert_eq!(rings.len(), 6);
+            for (r, ring) in rings.iter().enumerate() {
+                assert_eq!(*ring, g.ring_at(k, r + 1), "point {k}, ring {}", r + 1);
+                assert!(!ring.is_empty() && !ring.contains(&k));
             }
         }
     }

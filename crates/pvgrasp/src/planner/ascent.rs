@@ -123,17 +123,19 @@
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
 
+use super::moves::{stage_moves, Moves};
 use super::surface::crease_angles;
 use super::trail::Climb;
 use super::{fingertip_clears_table, keeps_order, Grasp, Planner};
 use crate::hand::fingers_collide;
-use crate::membrane::{Grid, Snapshot};
+use crate::membrane::Snapshot;
 use crate::quality::hull::convex_hull;
 use crate::quality::{
     bound_directions, cone_wrenches, epsilon_above, ContactSupport, Cuts, EpsilonMemo, Measure,
     QualityOptions,
 };
 use crate::Vec3;
+use nalgebra::DVector;
 
 /// |ε| below this: the origin lies on the wrench hull's boundary (a plateau of one-contact
 /// moves; see `on_boundary`).
@@ -158,7 +160,7 @@ pub(super) const TRAIL_SPACING: f64 = 2e-3;
 /// A candidate grasp of the ascent: which contacts move to which grid points (one contact, or
 /// two in a pair move), and its value (`exact`) or an upper bound of it.
 struct Candidate {
-    moves: Vec<(usize, usize)>,
+    moves: Moves,
     value: f64,
     exact: bool,
 }
@@ -205,58 +207,6 @@ fn rank(a: &Candidate, b: &Candidate) -> std::cmp::Ordering {
         .total_cmp(&ranked(b.value))
         .then_with(|| b.exact.cmp(&a.exact))
         .then_with(|| b.moves.cmp(&a.moves))
-}
-
-/// The moves of one stage of the ascent from the contacts at grid points `at`: with `pairs`
-/// false, each contact to each point of its ring `ring_out` (of `grid`); with `pairs`, every two
-/// contacts at once, each to a point within `ring_out` rings and at least one of them exactly
-/// `ring_out` out (the nearer pairs were tried at the stages before). No two contacts on one
-/// point.
-pub(crate) fn stage_moves(
-    grid: &Grid,
-    at: &[usize],
-    ring_out: usize,
-    pairs: bool,
-) -> Vec<Vec<(usize, usize)>> {
-    let free = |moves: &[(usize, usize)]| {
-        moves.iter().all(|&(i, k)| {
-            !at.iter().enumerate().any(|(j, &a)| j != i && a == k)
-                && moves.iter().all(|&(j, l)| j == i || l != k)
-        })
-    };
-    if !pairs {
-        return (0..at.len())
-            .flat_map(|i| {
-                grid.ring_at(at[i], ring_out)
-                    .into_iter()
-                    .map(move |k| vec![(i, k)])
-            })
-            .filter(|m| free(m))
-            .collect();
-    }
-    // each contact's points within `ring_out` rings, with their ring
-    let within: Vec<Vec<(usize, usize)>> = at
-        .iter()
-        .map(|&a| {
-            (1..=ring_out)
-                .flat_map(|r| grid.ring_at(a, r).into_iter().map(move |k| (r, k)))
-                .collect()
-        })
-        .collect();
-    let mut moves = Vec::new();
-    for i in 0..at.len() {
-        for j in i + 1..at.len() {
-            for &(ri, ki) in &within[i] {
-                for &(rj, kj) in &within[j] {
-                    let m = vec![(i, ki), (j, kj)];
-                    if ri.max(rj) == ring_out && free(&m) {
-                        moves.push(m);
-                    }
-                }
-            }
-        }
-    }
-    moves
 }
 
 impl Planner<'_> {
@@ -517,14 +467,15 @@ impl Planner<'_> {
             for c in better {
                 let (contacts, normals) = moved_to(&c.moves);
                 let saved = self.points.clone();
-                for &(i, k) in &c.moves {
+                for &(i, k) in c.moves.iter() {
                     self.points[i] = k;
                 }
                 self.climbing = true;
-                let trial = self.evaluate_at(snap, contacts, normals);
+                let reached = self.reach_at(snap, contacts, normals);
                 self.climbing = false;
-                if self.hand_holds(&trial, limits.reach) {
-                    taken = Some((c, trial));
+                // the forces only of the trial taken
+                if self.hand_holds(&self.joints, reached.ik_residual, limits.reach) {
+                    taken = Some((c, self.grasp_of(snap, reached)));
                     break;
                 }
                 self.points = saved;
@@ -551,7 +502,7 @@ impl Planner<'_> {
                     c.moves.iter().map(|&(i, _)| i).collect(),
                 ));
             }
-            for &(i, k) in &c.moves {
+            for &(i, k) in c.moves.iter() {
                 at[i] = k;
             }
             value = c.value;
@@ -569,15 +520,25 @@ impl Planner<'_> {
         }
     }
 
-    /// Whether the hand holds `grasp`: every grasping finger within `reach_limit` (m) of its
-    /// target, and no two fingers colliding.
-    pub(super) fn hand_holds(&self, grasp: &Grasp, reach_limit: f64) -> bool {
-        let configs: Vec<_> = self
-            .fingers
-            .iter()
-            .map(|&f| (f, &grasp.joints[f]))
-            .collect();
-        grasp.ik_residual <= reach_limit && fingers_collide(self.hand, &configs).is_none()
+    /// Whether the hand holds a grasp whose fingers are at `joints` with the largest IK
+    /// residual `ik_residual` (m): every grasping finger within `reach_limit` (m) of its target,
+    /// and no two fingers colliding.
+    pub(super) fn hand_holds(
+        &self,
+        joints: &[DVector<f64>],
+        ik_residual: f64,
+        reach_limit: f64,
+    ) -> bool {
+        ik_residual <= reach_limit
+            && fingers_collide(
+                self.hand,
+                &self
+                    .fingers
+                    .iter()
+                    .map(|&f| (f, &joints[f]))
+                    .collect::<Vec<_>>(),
+            )
+            .is_none()
     }
 }
 

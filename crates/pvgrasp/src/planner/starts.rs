@@ -252,14 +252,15 @@ impl Planner<'_> {
             if !limits.allow(&contacts, &normals) {
                 break;
             }
-            let grasp = self.evaluate_at(snap, contacts.clone(), normals);
-            if !self.hand_holds(&grasp, limits.reach) {
+            let reached = self.reach_at(snap, contacts.clone(), normals);
+            if !self.hand_holds(&self.joints, reached.ik_residual, limits.reach) {
                 // the hand as at the last via point it held
                 if let Some(g) = self.history.last().cloned() {
                     self.restore(&g);
                 }
                 break;
             }
+            let grasp = self.grasp_of(snap, reached);
             self.history.push(Grasp {
                 iteration: self.iterations,
                 ..grasp
