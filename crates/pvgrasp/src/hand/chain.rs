@@ -169,16 +169,13 @@ impl Chain {
         for j in &self.joints {
             let v = Self::joint_position(j, q);
             t *= j.origin;
-            t *= match j.motion {
-                Motion::Revolute => Isometry3::from_parts(
-                    Translation3::identity(),
-                    UnitQuaternion::from_scaled_axis(j.axis * v),
-                ),
-                Motion::Prismatic => Isometry3::from_parts(
-                    Translation3::from(j.axis * v),
-                    UnitQuaternion::identity(),
-                ),
-            };
+            // the joint's motion as a rotation alone or a translation alone: an isometry of
+            // both would turn a zero translation and add it, and turn by the identity (the
+            // same sums, up to the sign of a zero; an IK solve is mostly this)
+            match j.motion {
+                Motion::Revolute => t *= UnitQuaternion::from_scaled_axis(j.axis * v),
+                Motion::Prismatic => t *= Translation3::from(j.axis * v),
+            }
             each(&t);
         }
         t * self.tip
