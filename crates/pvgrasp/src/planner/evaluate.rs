@@ -136,15 +136,12 @@ impl Planner<'_> {
             LengthUnit::Metre => 1.0,
             LengthUnit::ObjectSize => rho,
         };
-        let Reached {
-            contacts,
-            normals,
-            standoffs,
-            fingertips,
-            palm,
-            ik_residual,
-            short,
-        } = reached;
+        let (contacts, normals, palm, short) = (
+            reached.contacts,
+            reached.normals,
+            reached.palm,
+            reached.short,
+        );
         let configs: Vec<(usize, &DVector<f64>)> =
             self.fingers.iter().map(|&f| (f, &self.joints[f])).collect();
         let active = barriers(hand, &palm, &configs, self.table, &self.params.barrier);
@@ -189,11 +186,11 @@ impl Planner<'_> {
             points: self.points.clone(),
             contacts,
             normals,
-            standoffs,
-            fingertips,
+            standoffs: reached.standoffs,
+            fingertips: reached.fingertips,
             palm,
             joints: self.joints.clone(),
-            ik_residual,
+            ik_residual: reached.ik_residual,
             shortfalls: short,
             center_of_mass: c_m,
             plane,
