@@ -399,10 +399,16 @@ impl Planner<'_> {
                     value_of(&contacts, &normals) - penalty
                 }
             };
+            // the fingertips' room (`fits_at`, some four distance queries a point the first
+            // time it is asked) before the value where that costs a hull, after it where a
+            // bound or GᵀG's factorisation shows most trials no better first: the same trials
+            // kept, the room found for fewer points
+            let room_first = measure == Measure::Q3 && !bounded;
+            let room = |m: &Moves| m.iter().all(|&(_, k)| fits_at(k));
             let mut pending: Vec<Candidate> = tried
                 .into_iter()
                 .filter_map(|m| {
-                    if !m.iter().all(|&(_, k)| fits_at(k)) {
+                    if room_first && !room(&m) {
                         return None;
                     }
                     let (contacts, normals) = moved_to(&m);
@@ -427,7 +433,7 @@ impl Planner<'_> {
                         // measured whole, `value_above`)
                         value_above(&contacts, &normals, floor + penalty)
                     } - penalty;
-                    improves(value).then_some(Candidate {
+                    (improves(value) && (room_first || room(&m))).then_some(Candidate {
                         moves: m,
                         value,
                         exact: !bounded,
