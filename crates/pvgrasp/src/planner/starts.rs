@@ -237,9 +237,15 @@ impl Planner<'_> {
                 let on = rest.project(&(c_m + turn * (*p - c_m) + step));
                 if (on.point - last[i]).norm() > 2.0 * TRAIL_SPACING
                     || !fingertip_clears_table(self.table, &on.point, &on.normal, radius)
-                    || !rest.fits(&on.point, &on.normal, delta)
                 {
                     break 'slide;
+                }
+                // the room the fingertip has there is the via point's standoff (kept for it)
+                let Some(standoff) = rest.fitting_standoff(&on.point, &on.normal, delta) else {
+                    break 'slide;
+                };
+                if let Some(kept) = self.off_grid.get_mut(i) {
+                    *kept = Some((on.point, on.normal, standoff));
                 }
                 *p = on.point;
                 normals.push(on.normal);

@@ -167,6 +167,11 @@ impl SurfaceQuery {
         self.clear_standoff(p, v, delta).is_some()
     }
 
+    /// `standoff` where the fingertip `fits`, else `None` (both of one search).
+    pub fn fitting_standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> Option<f64> {
+        self.clear_standoff(p, v, delta)
+    }
+
     /// `standoff` at grid point `k` of the snapshot, along its normal (each point's computed
     /// once for one `delta`).
     pub fn standoff_at(&self, k: usize, delta: f64) -> f64 {
