@@ -15,6 +15,9 @@ pub struct ContactSupport {
     directions: Vec<[f64; 6]>,
     /// `maxima[d][c]`: max over contact c's wrenches w of directions[d] · w.
     maxima: Vec<Vec<f64>>,
+    /// `others[d][c]`: max over the contacts but c of `maxima[d]` (a one-contact trial's kept
+    /// support, made once per grasp instead of once per trial and direction).
+    others: Vec<Vec<f64>>,
 }
 
 impl ContactSupport {
@@ -33,8 +36,16 @@ impl ContactSupport {
                     })
                     .collect()
             })
+            .collect::<Vec<Vec<f64>>>();
+        let others = maxima
+            .iter()
+            .map(|row| (0..row.len()).map(|c| kept_max(row, |i| i == c)).collect())
             .collect();
-        Self { directions, maxima }
+        Self {
+            directions,
+            maxima,
+            others,
+        }
     }
 
     /// `support_bound` of the grasp with each contact `i` of `moved` given the wrenches `w`
@@ -45,13 +56,14 @@ impl ContactSupport {
     /// refusals come after a few; `floor` = −∞ for the bound itself).
     pub fn bound_above(&self, moved: &[(usize, &[[f64; 6]])], floor: f64) -> Option<f64> {
         let mut least = f64::INFINITY;
-        for (u, row) in self.directions.iter().zip(&self.maxima) {
-            let kept = row
-                .iter()
-                .enumerate()
-                .filter(|(c, _)| !moved.iter().any(|(i, _)| i == c))
-                .map(|(_, &m)| m)
-                .fold(f64::NEG_INFINITY, f64::max);
+        for ((u, row), others) in self.directions.iter().zip(&self.maxima).zip(&self.others) {
+            let kept = match moved {
+                [(i, _)] => others
+                    .get(*i)
+                    .copied()
+                    .unwrap_or_else(|| kept_max(row, |_| false)),
+                _ => kept_max(row, |c| moved.iter().any(|(i, _)| *i == c)),
+            };
             // the support here is at least the kept contacts': when that is no lower than
             // the least so far (and above the floor) this direction changes nothing, and the
             // moved contacts' wrenches need not be measured against it
@@ -70,6 +82,16 @@ impl ContactSupport {
         }
         Some(least)
     }
+}
+
+/// The largest of `row` but at the contacts `moved` says (−∞ if none is left; a maximum, so
+/// the same whichever contacts are left out first).
+fn kept_max(row: &[f64], moved: impl Fn(usize) -> bool) -> f64 {
+    row.iter()
+        .enumerate()
+        .filter(|&(c, _)| !moved(c))
+        .map(|(_, &m)| m)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// A cut's support must lie this far below the floor to refuse a trial (the hull's own
