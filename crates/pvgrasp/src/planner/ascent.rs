@@ -275,8 +275,10 @@ impl Planner<'_> {
             ascent.crease_penalty * points.iter().map(|&k| crease[k]).sum::<f64>()
         };
         let wrenches = |p: &[Vec3], n: &[Vec3]| cone_wrenches(p, n, &c_m, rho, &ascent.quality);
-        // the cone wrenches of a contact at grid point k
-        let wrenches_at = |k: usize| wrenches(&snap.positions[k..=k], &snap.normals[k..=k]);
+        // the cone wrenches of a contact at each grid point a trial's bound has asked (made
+        // once a climb: the stages ask them of every trial)
+        let point_wrenches: std::cell::RefCell<Vec<Option<Option<Vec<[f64; 6]>>>>> =
+            std::cell::RefCell::new(vec![None; snap.positions.len()]);
         let approach = self.approach;
         let limits = self.climb_limits(snap, &start);
         let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
@@ -349,13 +351,17 @@ impl Planner<'_> {
                 let Some(support) = support.as_ref() else {
                     return f64::NEG_INFINITY;
                 };
-                let moved: Option<Vec<(usize, Vec<[f64; 6]>)>> = m
+                let mut known = point_wrenches.borrow_mut();
+                for &(_, k) in m {
+                    known[k].get_or_insert_with(|| {
+                        wrenches(&snap.positions[k..=k], &snap.normals[k..=k]).ok()
+                    });
+                }
+                let views: Option<Vec<(usize, &[[f64; 6]])>> = m
                     .iter()
-                    .map(|&(i, k)| wrenches_at(k).ok().map(|w| (i, w)))
+                    .map(|&(i, k)| known[k].as_ref()?.as_deref().map(|w| (i, w)))
                     .collect();
-                moved.map_or(f64::NEG_INFINITY, |moved| {
-                    let views: Vec<(usize, &[[f64; 6]])> =
-                        moved.iter().map(|(i, w)| (*i, w.as_slice())).collect();
+                views.map_or(f64::NEG_INFINITY, |views| {
                     support
                         .bound_above(&views, least)
                         .unwrap_or(f64::NEG_INFINITY)
