@@ -277,8 +277,8 @@ impl Planner<'_> {
         let wrenches = |p: &[Vec3], n: &[Vec3]| cone_wrenches(p, n, &c_m, rho, &ascent.quality);
         // the cone wrenches of a contact at each grid point a trial's bound has asked (made
         // once a climb: the stages ask them of every trial)
-        let point_wrenches: std::cell::RefCell<Vec<Option<Option<Vec<[f64; 6]>>>>> =
-            std::cell::RefCell::new(vec![None; snap.positions.len()]);
+        let point_wrenches =
+            std::cell::RefCell::new(vec![None::<Option<Vec<[f64; 6]>>>; snap.positions.len()]);
         let approach = self.approach;
         let limits = self.climb_limits(snap, &start);
         let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
