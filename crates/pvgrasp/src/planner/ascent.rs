@@ -357,10 +357,10 @@ impl Planner<'_> {
                         wrenches(&snap.positions[k..=k], &snap.normals[k..=k]).ok()
                     });
                 }
-                let views: Option<Vec<(usize, &[[f64; 6]])>> = m
+                let views = m
                     .iter()
                     .map(|&(i, k)| known[k].as_ref()?.as_deref().map(|w| (i, w)))
-                    .collect();
+                    .collect::<Option<Vec<_>>>();
                 views.map_or(f64::NEG_INFINITY, |views| {
                     support
                         .bound_above(&views, least)
