@@ -27,7 +27,7 @@ pub struct Closest {
 pub struct SurfaceQuery {
     mesh: TriMesh,
     snap: Snapshot,
-    /// `clear_standoff` at each grid point along its normal, for the δ_f it was asked with,
+    /// `fitting_standoff` at each grid point along its normal, for the δ_f it was asked with,
     /// once asked (the climbs from every start ask the same points, each a few distance
     /// queries).
     at_points: Vec<std::sync::OnceLock<(f64, Option<f64>)>>,
@@ -157,44 +157,40 @@ impl SurfaceQuery {
     /// a crease (there the point `delta` along the averaged normal comes nearer the faces
     /// beside it), at most 2 `delta`; to 0.1 mm.
     pub fn standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> f64 {
-        self.clear_standoff(p, v, delta).unwrap_or(2.0 * delta)
+        self.fitting_standoff(p, v, delta).unwrap_or(2.0 * delta)
     }
 
     /// Whether a fingertip fits at `p` (m; unit normal `v`): some offset up to 2 `delta` along
     /// `v` is `delta` from the whole surface. Not in a pocket narrower than about 2 `delta`,
     /// where the far wall is nearer.
     pub fn fits(&self, p: &Vec3, v: &Vec3, delta: f64) -> bool {
-        self.clear_standoff(p, v, delta).is_some()
-    }
-
-    /// `standoff` where the fingertip `fits`, else `None` (both of one search).
-    pub fn fitting_standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> Option<f64> {
-        self.clear_standoff(p, v, delta)
+        self.fitting_standoff(p, v, delta).is_some()
     }
 
     /// `standoff` at grid point `k` of the snapshot, along its normal (each point's computed
     /// once for one `delta`).
     pub fn standoff_at(&self, k: usize, delta: f64) -> f64 {
-        self.clear_standoff_at(k, delta).unwrap_or(2.0 * delta)
+        self.fitting_standoff_at(k, delta).unwrap_or(2.0 * delta)
     }
 
     /// `fits` at grid point `k` of the snapshot, along its normal.
     pub fn fits_at(&self, k: usize, delta: f64) -> bool {
-        self.clear_standoff_at(k, delta).is_some()
+        self.fitting_standoff_at(k, delta).is_some()
     }
 
-    fn clear_standoff_at(&self, k: usize, delta: f64) -> Option<f64> {
+    fn fitting_standoff_at(&self, k: usize, delta: f64) -> Option<f64> {
         let (p, v) = (&self.snap.positions[k], &self.snap.normals[k]);
         let &(asked, standoff) =
-            self.at_points[k].get_or_init(|| (delta, self.clear_standoff(p, v, delta)));
+            self.at_points[k].get_or_init(|| (delta, self.fitting_standoff(p, v, delta)));
         if asked == delta {
             standoff
         } else {
-            self.clear_standoff(p, v, delta)
+            self.fitting_standoff(p, v, delta)
         }
     }
 
-    /// `standoff`, or `None` when no offset up to 2 `delta` clears the surface.
+    /// `standoff` where the fingertip `fits`, or `None` when no offset up to 2 `delta` clears
+    /// the surface (both of one search).
     ///
     /// Each offset t asked is short where p + t v is nearer the surface than `delta` − 0.1 mm.
     /// The distance is 1-Lipschitz along the unit `v`, so an offset within (that radius − d) of
@@ -203,7 +199,7 @@ impl SurfaceQuery {
     /// asked about 4 a standoff, 8,463 and 10,981 in all, now 7,001 and 8,888; their plans
     /// about 2 ms faster). Knowing each query's distance a quarter δ past the radius too, to
     /// skip the offsets certainly not short, saved a few queries more and no time.
-    fn clear_standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> Option<f64> {
+    pub fn fitting_standoff(&self, p: &Vec3, v: &Vec3, delta: f64) -> Option<f64> {
         let radius = delta - 1e-4;
         // the last offset found short, and an upper bound of its distance (m)
         let mut near: Option<(f64, f64)> = None;

@@ -228,8 +228,8 @@ pub fn grasp_matrix(
 
 fn matrix_of(c: &Contacts) -> DMatrix<f64> {
     let n = c.normals.len();
-    let columns: Vec<[f64; 6]> = (0..n).map(|i| c.frictionless_column(i)).collect();
-    DMatrix::from_fn(6, n, |r, i| columns[i][r])
+    // column-major: column i is contact i's
+    DMatrix::from_iterator(6, n, (0..n).flat_map(|i| c.frictionless_column(i)))
 }
 
 /// The wrenches w_ij of the linearised friction cones (see the module docs), contact by contact.
