@@ -13,6 +13,7 @@ use crate::silhouette::{extent, signed_distance_field, MaskBits, PixelBox, Silho
 use crate::Vec3;
 use image::GrayImage;
 use nalgebra::Point2;
+use rayon::prelude::*;
 
 type Point = Point2<f64>;
 /// A pixel of a view's window: its column and row from the window's first (px).
@@ -148,7 +149,7 @@ impl VisualHull {
     /// The hull of `views` (camera and silhouette mask, ≥ 128 object), cut by `table_plane`.
     pub fn new(views: Vec<(Camera, GrayImage)>, table_plane: Option<[f64; 4]>) -> Self {
         let views = views
-            .iter()
+            .par_iter()
             .map(|(c, m)| HullView::new(*c, m, extent(m).map(|(b, _)| b)))
             .collect();
         Self {
@@ -157,11 +158,11 @@ impl VisualHull {
         }
     }
 
-    /// The hull of silhouettes whose boxes are known, as [`crate::silhouette::segment`] and
+    /// The hull of silhouettes whose boxes are known (the views' windows packed on every core), as [`crate::silhouette::segment`] and
     /// [`crate::silhouette::from_mask`] make them (no scan of the masks for their extent).
     pub fn from_silhouettes(views: &[(Camera, Silhouette)], table_plane: Option<[f64; 4]>) -> Self {
         let views = views
-            .iter()
+            .par_iter()
             .map(|(c, s)| HullView::new(*c, &s.mask, Some(s.bbox)))
             .collect();
         Self {

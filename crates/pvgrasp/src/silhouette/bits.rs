@@ -7,8 +7,8 @@
 
 use image::{GrayImage, Luma};
 
-/// The object pixels (≥ 128) of a window of a mask: bit `i % 64` of word
-/// `row * words_per_row + i / 64` is pixel (`u0 + i`, `v0 + row`).
+/// The object pixels (≥ 128) of a window of a mask: pixel (`u0 + i`, `v0 + row`) is in word
+/// `row * words_per_row + i / 64`, at bit [`bit_of`]`(i % 64)`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct MaskBits {
     width: usize,
@@ -44,7 +44,7 @@ impl MaskBits {
     pub fn get(&self, i: usize, j: usize) -> bool {
         debug_assert!(i < self.width && j < self.height);
         let word = self.words[j * self.words_per_row + i / 64];
-        (word >> (i % 64)) & 1 == 1
+        (word >> bit_of(i % 64)) & 1 == 1
     }
 
     /// The window as a mask again: 255 on object pixels, 0 elsewhere.
@@ -59,32 +59,29 @@ impl MaskBits {
     }
 }
 
-/// Up to 64 pixels as the bits of a word, pixel i in bit i: the top bit of each byte is the
-/// test ≥ 128. Eight at a time: the top bits moved to the bottom of their bytes, one
-/// multiplication gathers them into the top byte of the product (bit 56 + k from byte k; the
-/// other partial products fall on distinct lower bits, or beyond the word).
+/// Up to 64 pixels (the rest taken as background) as the bits of a word, pixel `o` in bit
+/// [`bit_of`]`(o)`: the top bit of each byte is the test ≥ 128, and the top bits of the k-th
+/// eight bytes shifted down by 7 − k fill bit k of every byte, four operations per eight pixels
+/// (a word in pixel order costs a multiplication more per eight, 1.5–2× the time).
 #[inline]
 fn pack(pixels: &[u8]) -> u64 {
+    let Ok(full) = <&[u8; 64]>::try_from(pixels) else {
+        let mut padded = [0u8; 64];
+        padded[..pixels.len()].copy_from_slice(pixels);
+        return pack(&padded);
+    };
     let mut word = 0;
-    let mut chunks = pixels.chunks_exact(8);
-    for (k, chunk) in chunks.by_ref().enumerate() {
-        let eight = u64::from_le_bytes(chunk.try_into().expect("eight bytes"));
-        word |= gather_tops(eight) << (8 * k);
-    }
-    let rest = chunks.remainder();
-    if !rest.is_empty() {
-        let mut bytes = [0u8; 8];
-        bytes[..rest.len()].copy_from_slice(rest);
-        word |= gather_tops(u64::from_le_bytes(bytes)) << (pixels.len() - rest.len());
+    for (k, eight) in full.chunks_exact(8).enumerate() {
+        let eight = u64::from_le_bytes(eight.try_into().expect("eight bytes"));
+        word |= (eight & 0x8080_8080_8080_8080) >> (7 - k);
     }
     word
 }
 
-/// The top bits of the eight bytes of `eight` as one byte, byte k's in bit k.
+/// The bit of its word that holds pixel `o` (0..64) of the word's 64: byte `o % 8`, bit `o / 8`.
 #[inline]
-fn gather_tops(eight: u64) -> u64 {
-    const GATHER: u64 = 0x0102_0408_1020_4080;
-    (((eight >> 7) & 0x0101_0101_0101_0101).wrapping_mul(GATHER)) >> 56
+fn bit_of(o: usize) -> usize {
+    ((o & 7) << 3) | (o >> 3)
 }
 
 #[cfg(test)]
