@@ -123,9 +123,18 @@ pub fn box_planes(camera: &Camera, bbox: &PixelBox) -> Option<[HalfSpace; 4]> {
 
 /// The vertices of {x : n_i·x ≤ d_i for all i}, by plane triples (see the module docs);
 /// `scale` (m) sets the tolerances. Returns them deduplicated.
+///
+/// A triple's point is tested against every plane, but most triples need not be solved: the
+/// line where planes i and j meet is clipped by all the others first ([`EdgeLine`]), and a pair
+/// whose line misses P, or a third plane that meets the line outside the clipped stretch, gives
+/// no vertex. The screen is relaxed by [`SCREEN_SLACK`] and used only where it is well
+/// conditioned, so it drops no triple that the test would keep: the vertices and their order
+/// are those of testing every triple (`the_screened_vertices_are_every_triple_s`), in a fifth
+/// of the time on the teddy's 13 views (59 planes with the box).
 pub fn vertices(planes: &[HalfSpace], scale: f64) -> Vec<Vec3> {
     let tol = 1e-9 * scale.max(1e-3);
     let merge = 1e-7 * scale.max(1e-3);
+    let slack = SCREEN_SLACK * scale.max(1e-3);
     let mut out: Vec<Vec3> = Vec::new();
     let n = planes.len();
     for i in 0..n {
@@ -134,7 +143,14 @@ pub fn vertices(planes: &[HalfSpace], scale: f64) -> Vec<Vec3> {
             if nij.norm() < 1e-9 {
                 continue;
             }
+            let line = EdgeLine::clipped(planes, i, j, slack);
+            if line.as_ref().is_some_and(EdgeLine::is_empty) {
+                continue;
+            }
             for k in j + 1..n {
+                if line.as_ref().is_some_and(|l| l.misses(&planes[k])) {
+                    continue;
+                }
                 let m = Matrix3::from_rows(&[
                     planes[i].normal.transpose(),
                     planes[j].normal.transpose(),
@@ -156,8 +172,101 @@ pub fn vertices(planes: &[HalfSpace], scale: f64) -> Vec<Vec3> {
     out
 }
 
+/// How far beyond each plane (× `scale`) the screen of [`vertices`] lets a line run: ten
+/// thousand times the vertex test's tolerance, and far above the rounding of a well-conditioned
+/// triple's point (about 1e-12 m), so that a vertex the test keeps always passes the screen.
+const SCREEN_SLACK: f64 = 1e-5;
+
+/// The screen asks no more of a pair of planes, nor of a third plane against their line, than
+/// an angle with a sine of this: the rounding of the line's point and of the triple's point
+/// stay far below the slack.
+const SCREEN_CONDITION: f64 = 0.1;
+
+/// The line x(t) = point + t·direction where two planes meet, and the stretch [lo, hi] of it
+/// that every other plane, relaxed by a slack (m), keeps.
+struct EdgeLine {
+    point: Vec3,
+    direction: Vec3,
+    lo: f64,
+    hi: f64,
+}
+
+impl EdgeLine {
+    /// The line of planes `i` and `j`, clipped by the others relaxed by `slack` (m); `None` if
+    /// the two are too near parallel to screen by ([`SCREEN_CONDITION`]).
+    fn clipped(planes: &[HalfSpace], i: usize, j: usize, slack: f64) -> Option<Self> {
+        let (a, b) = (&planes[i], &planes[j]);
+        let cross = a.normal.cross(&b.normal);
+        let sine = cross.norm();
+        if sine < SCREEN_CONDITION {
+            return None;
+        }
+        // on both planes: n_i·p = d_i and n_j·p = d_j
+        let point =
+            (b.normal.cross(&cross) * a.offset + cross.cross(&a.normal) * b.offset) / (sine * sine);
+        let direction = cross / sine;
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        for (m, p) in planes.iter().enumerate() {
+            if m == i || m == j {
+                continue;
+            }
+            // n·(point + t direction) ≤ d + slack  ⇔  along · t ≤ room
+            let along = p.normal.dot(&direction);
+            let room = p.offset + slack - p.normal.dot(&point);
+            if along > 0.0 {
+                hi = hi.min(room / along);
+            } else if along < 0.0 {
+                lo = lo.max(room / along);
+            } else if room < 0.0 {
+                (lo, hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            }
+            if lo > hi {
+                break;
+            }
+        }
+        Some(Self {
+            point,
+            direction,
+            lo,
+            hi,
+        })
+    }
+
+    /// Whether no point of the line is within the slack of every plane.
+    fn is_empty(&self) -> bool {
+        self.lo > self.hi
+    }
+
+    /// Whether `plane` meets the line outside its kept stretch (only asked of a plane at a
+    /// well-conditioned angle to the line, [`SCREEN_CONDITION`]; never of one nearly along it).
+    fn misses(&self, plane: &HalfSpace) -> bool {
+        let along = plane.normal.dot(&self.direction);
+        if along.abs() < SCREEN_CONDITION {
+            return false;
+        }
+        let t = (plane.offset - plane.normal.dot(&self.point)) / along;
+        t < self.lo || t > self.hi
+    }
+}
+
 /// The box around the scene within which a bounded P must lie (m from the cameras' centroid).
 const REACH: f64 = 20.0;
+
+/// `planes` and the box of half-width [`REACH`] about `centre` (m): a bounded P stays inside
+/// it, and a vertex on it means P reaches it, i.e. is unbounded.
+fn boxed(planes: &[HalfSpace], centre: Vec3) -> Vec<HalfSpace> {
+    let mut boxed = planes.to_vec();
+    for axis in [Vec3::x(), Vec3::y(), Vec3::z()] {
+        for sign in [1.0, -1.0] {
+            let n = axis * sign;
+            boxed.push(HalfSpace {
+                normal: n,
+                offset: n.dot(&centre) + REACH,
+            });
+        }
+    }
+    boxed
+}
 
 /// Preshapes the object seen in `views` (camera and silhouette box per view), above
 /// `table_plane` ([a, b, c, d], unit upward normal) when given; `margin` enlarges the
@@ -183,19 +292,7 @@ pub fn preshape(
         .iter()
         .map(|(c, _)| (c.centre() - centre).norm())
         .fold(0.1, f64::max);
-    // A bounded P stays inside a large box around the cameras; a vertex on that box means P
-    // reaches it, i.e. is unbounded.
-    let mut boxed = planes.clone();
-    for axis in [Vec3::x(), Vec3::y(), Vec3::z()] {
-        for sign in [1.0, -1.0] {
-            let n = axis * sign;
-            boxed.push(HalfSpace {
-                normal: n,
-                offset: n.dot(&centre) + REACH,
-            });
-        }
-    }
-    let all = vertices(&boxed, scale);
+    let all = vertices(&boxed(&planes, centre), scale);
     if all.is_empty() {
         return Err(PreshapeError::Empty);
     }
@@ -295,6 +392,95 @@ mod tests {
             p.ellipsoid.axes
         );
         assert!((p.ellipsoid.centre.xy()).norm() < 0.005);
+    }
+
+    /// Every plane triple solved and tested: [`vertices`] without its screen.
+    fn every_triple_s_vertices(planes: &[HalfSpace], scale: f64) -> Vec<Vec3> {
+        let tol = 1e-9 * scale.max(1e-3);
+        let merge = 1e-7 * scale.max(1e-3);
+        let mut out: Vec<Vec3> = Vec::new();
+        let n = planes.len();
+        for i in 0..n {
+            for j in i + 1..n {
+                if planes[i].normal.cross(&planes[j].normal).norm() < 1e-9 {
+                    continue;
+                }
+                for k in j + 1..n {
+                    let m = Matrix3::from_rows(&[
+                        planes[i].normal.transpose(),
+                        planes[j].normal.transpose(),
+                        planes[k].normal.transpose(),
+                    ]);
+                    if m.determinant().abs() < 1e-9 {
+                        continue;
+                    }
+                    let Some(inv) = m.try_inverse() else { continue };
+                    let x = inv * Vec3::new(planes[i].offset, planes[j].offset, planes[k].offset);
+                    if planes.iter().all(|p| p.excess(&x) <= tol)
+                        && !out.iter().any(|v| (v - x).norm() < merge)
+                    {
+                        out.push(x);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_screened_vertices_are_every_triple_s() {
+        // the views of a box and of the teddy, with and without the table, as preshape sees them
+        let table = HalfSpace {
+            normal: -Vec3::z(),
+            offset: 0.0,
+        };
+        for mesh in [
+            builtin::cuboid(Vec3::new(0.08, 0.05, 0.07)),
+            builtin::teddy(),
+        ] {
+            for layout in [StationLayout::paper13(), "top+ring:4@30".parse().unwrap()] {
+                let views = views_of(&mesh, &layout);
+                let mut planes: Vec<HalfSpace> = views
+                    .iter()
+                    .flat_map(|(c, b)| box_planes(c, b).unwrap())
+                    .collect();
+                for with_table in [false, true] {
+                    if with_table {
+                        planes.push(table);
+                    }
+                    let all = boxed(&planes, Vec3::new(0.0, 0.0, 0.2));
+                    let screened = vertices(&all, 0.3);
+                    assert!(screened.len() >= 8);
+                    assert_eq!(screened, every_triple_s_vertices(&all, 0.3));
+                }
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// Random polytopes about the origin, with repeated, opposite and nearly parallel
+        /// planes among them (the screen's ill-conditioned cases).
+        #[test]
+        fn random_polytopes_have_every_triple_s_vertices(seed in 0u64..400, n in 4usize..24) {
+            let mut rng = crate::rng::SplitMix64::new(seed);
+            let mut planes = Vec::new();
+            for _ in 0..n {
+                let normal = rng.next_unit_vector();
+                let offset = 0.05 + 0.1 * rng.next_f64();
+                planes.push(HalfSpace { normal, offset });
+                match rng.next_u64() % 5 {
+                    0 => planes.push(HalfSpace { normal, offset }),
+                    1 => planes.push(HalfSpace { normal: -normal, offset }),
+                    2 => {
+                        let tilted = (normal + rng.next_unit_vector() * 1e-4).normalize();
+                        planes.push(HalfSpace { normal: tilted, offset: offset + 1e-9 });
+                    }
+                    _ => {}
+                }
+            }
+            let all = boxed(&planes, Vec3::zeros());
+            proptest::prop_assert_eq!(vertices(&all, 0.3), every_triple_s_vertices(&all, 0.3));
+        }
     }
 
     #[test]
