@@ -2,22 +2,19 @@
 //! (and inside every image), above the table when one is given.
 //!
 //! The membrane queries V for every point at every step, so each view keeps its silhouette as
-//! one bit per pixel in a window around it ([`MaskBits`]), and a query stops at the first view that rejects
+//! one flag per pixel in a window around it, and a query stops at the first view that rejects
 //! the point, trying first the view that rejected the previous query (`hint`). The signed
 //! distance estimate needs each silhouette's signed distance field (imageproc's exact Euclidean
 //! distance transform, in pixels: negative inside the silhouette, positive outside); it is
 //! computed on first use, so that a reconstruction that only asks "inside?" never pays for it.
 
 use crate::camera::Camera;
-use crate::silhouette::{extent, signed_distance_field, MaskBits, PixelBox, Silhouette};
+use crate::silhouette::{crop_window, extent, signed_distance_field, PixelBox, Silhouette};
 use crate::Vec3;
 use image::GrayImage;
 use nalgebra::Point2;
-use rayon::prelude::*;
 
 type Point = Point2<f64>;
-/// A pixel of a view's window: its column and row from the window's first (px).
-type WindowPixel = (usize, usize);
 use std::sync::OnceLock;
 
 /// One view of the hull: its camera, and its silhouette and the silhouette's signed distance
@@ -35,9 +32,8 @@ struct HullView {
     height: usize,
     /// The window: first column and row, width and height (px).
     window: (usize, usize, usize, usize),
-    /// The window's object pixels (≥ 128), a bit each ([`MaskBits`]: as bytes, the loads of
-    /// the teddy's 7 MB of windows were half the membrane's hull queries).
-    bits: MaskBits,
+    /// The window of the mask (≥ 128 object), row-major.
+    crop: GrayImage,
     /// Signed distance (px) from each pixel centre of the window to the silhouette's border.
     field: OnceLock<Vec<f32>>,
 }
@@ -70,7 +66,7 @@ impl HullView {
             (b.umax + FIELD_MARGIN + 1).min(w),
             (b.vmax + FIELD_MARGIN + 1).min(h),
         );
-        let bits = MaskBits::of_window(mask, u0, v0, u1 - u0, v1 - v0);
+        let crop = crop_window(mask, u0, v0, u1 - u0, v1 - v0);
         let window = (
             u0 as usize,
             v0 as usize,
@@ -87,7 +83,7 @@ impl HullView {
             width: w as usize,
             height: h as usize,
             window,
-            bits,
+            crop,
             field: OnceLock::new(),
         }
     }
@@ -96,17 +92,17 @@ impl HullView {
     fn field(&self) -> &[f32] {
         self.field.get_or_init(|| {
             // the border of V lies half a pixel beyond the last object pixel centre
-            signed_distance_field(&self.bits.to_mask())
+            signed_distance_field(&self.crop)
                 .into_iter()
                 .map(|d| if d <= 0.0 { d + 0.5 } else { d - 0.5 })
                 .collect()
         })
     }
 
-    /// The window pixel containing `p`'s projection: `Ok` with it inside the window, `Err` with
+    /// The window pixel containing `p`'s projection: `Ok(index)` inside the window, `Err` with
     /// the projection outside it, `None` outside the image (or behind the camera).
     #[inline]
-    fn pixel(&self, p: &Vec3) -> Option<(Result<WindowPixel, Point>, f64)> {
+    fn pixel(&self, p: &Vec3) -> Option<(Result<usize, Point>, f64)> {
         let pc = self.world_to_camera * p + self.camera.world_to_camera.translation.vector;
         let uv = self.camera.intrinsics.project_camera_point(&pc)?;
         if !(uv.x >= 0.0 && uv.y >= 0.0) {
@@ -120,13 +116,13 @@ impl HullView {
         if i < u0 || j < v0 || i >= u0 + ww || j >= v0 + wh {
             return Some((Err(uv), pc.z));
         }
-        Some((Ok((i - u0, j - v0)), pc.z))
+        Some((Ok((j - v0) * ww + (i - u0)), pc.z))
     }
 
     /// Whether `p` projects into an object pixel.
     #[inline]
     fn sees_object(&self, p: &Vec3) -> bool {
-        matches!(self.pixel(p), Some((Ok((i, j)), _)) if self.bits.get(i, j))
+        matches!(self.pixel(p), Some((Ok(k), _)) if self.crop.as_raw()[k] >= 128)
     }
 
     /// The field at the pixel containing `p`'s projection (px) and the point's depth (m);
@@ -134,7 +130,7 @@ impl HullView {
     fn sample(&self, p: &Vec3) -> Option<(f32, f64)> {
         let (pixel, z) = self.pixel(p)?;
         Some(match pixel {
-            Ok((i, j)) => (self.field()[j * self.window.2 + i], z),
+            Ok(k) => (self.field()[k], z),
             Err(uv) => {
                 let (u0, v0, ww, wh) = self.window;
                 let du = (u0 as f64 - uv.x).max(uv.x - (u0 + ww) as f64).max(0.0);
@@ -149,7 +145,7 @@ impl VisualHull {
     /// The hull of `views` (camera and silhouette mask, ≥ 128 object), cut by `table_plane`.
     pub fn new(views: Vec<(Camera, GrayImage)>, table_plane: Option<[f64; 4]>) -> Self {
         let views = views
-            .par_iter()
+            .iter()
             .map(|(c, m)| HullView::new(*c, m, extent(m).map(|(b, _)| b)))
             .collect();
         Self {
@@ -158,11 +154,11 @@ impl VisualHull {
         }
     }
 
-    /// The hull of silhouettes whose boxes are known (the views' windows packed on every core), as [`crate::silhouette::segment`] and
+    /// The hull of silhouettes whose boxes are known, as [`crate::silhouette::segment`] and
     /// [`crate::silhouette::from_mask`] make them (no scan of the masks for their extent).
     pub fn from_silhouettes(views: &[(Camera, Silhouette)], table_plane: Option<[f64; 4]>) -> Self {
         let views = views
-            .par_iter()
+            .iter()
             .map(|(c, s)| HullView::new(*c, &s.mask, Some(s.bbox)))
             .collect();
         Self {

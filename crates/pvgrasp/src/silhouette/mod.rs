@@ -39,12 +39,10 @@
 //! 4× pooled copy of the thresholded image.
 
 mod background;
-mod bits;
 mod border;
 mod clean;
 
 use background::{distance_image, BorderModel, D_SCALE};
-pub use bits::MaskBits;
 use border::{cut_object, object_coloured_clusters};
 use clean::{coarse_resolution, fill_holes, full_resolution, largest_label, object_window};
 use image::{GrayImage, Luma, RgbImage};
