@@ -129,9 +129,14 @@ pub fn box_planes(camera: &Camera, bbox: &PixelBox) -> Option<[HalfSpace; 4]> {
 /// whose line misses P, or a third plane that meets the line outside the clipped stretch, gives
 /// no vertex. The screen is relaxed by [`SCREEN_SLACK`] and used only where it is well
 /// conditioned, so it drops no triple that the test would keep: the vertices and their order
-/// are those of testing every triple (`the_screened_vertices_are_every_triple_s`), in a fifth
-/// of the time on the teddy's 13 views (59 planes with the box).
+/// are those of testing every triple (`the_screened_vertices_are_every_triple_s`), in about a
+/// quarter of the time on the teddy's 13 views (59 planes with the box).
 pub fn vertices(planes: &[HalfSpace], scale: f64) -> Vec<Vec3> {
+    vertices_screened(planes, scale, true)
+}
+
+/// [`vertices`], with the screen or (`screen` false) every triple solved and tested.
+fn vertices_screened(planes: &[HalfSpace], scale: f64, screen: bool) -> Vec<Vec3> {
     let tol = 1e-9 * scale.max(1e-3);
     let merge = 1e-7 * scale.max(1e-3);
     let slack = SCREEN_SLACK * scale.max(1e-3);
@@ -143,7 +148,9 @@ pub fn vertices(planes: &[HalfSpace], scale: f64) -> Vec<Vec3> {
             if nij.norm() < 1e-9 {
                 continue;
             }
-            let line = EdgeLine::clipped(planes, i, j, slack);
+            let line = screen
+                .then(|| EdgeLine::clipped(planes, i, j, slack))
+                .flatten();
             if line.as_ref().is_some_and(EdgeLine::is_empty) {
                 continue;
             }
@@ -394,39 +401,6 @@ mod tests {
         assert!((p.ellipsoid.centre.xy()).norm() < 0.005);
     }
 
-    /// Every plane triple solved and tested: [`vertices`] without its screen.
-    fn every_triple_s_vertices(planes: &[HalfSpace], scale: f64) -> Vec<Vec3> {
-        let tol = 1e-9 * scale.max(1e-3);
-        let merge = 1e-7 * scale.max(1e-3);
-        let mut out: Vec<Vec3> = Vec::new();
-        let n = planes.len();
-        for i in 0..n {
-            for j in i + 1..n {
-                if planes[i].normal.cross(&planes[j].normal).norm() < 1e-9 {
-                    continue;
-                }
-                for k in j + 1..n {
-                    let m = Matrix3::from_rows(&[
-                        planes[i].normal.transpose(),
-                        planes[j].normal.transpose(),
-                        planes[k].normal.transpose(),
-                    ]);
-                    if m.determinant().abs() < 1e-9 {
-                        continue;
-                    }
-                    let Some(inv) = m.try_inverse() else { continue };
-                    let x = inv * Vec3::new(planes[i].offset, planes[j].offset, planes[k].offset);
-                    if planes.iter().all(|p| p.excess(&x) <= tol)
-                        && !out.iter().any(|v| (v - x).norm() < merge)
-                    {
-                        out.push(x);
-                    }
-                }
-            }
-        }
-        out
-    }
-
     #[test]
     fn the_screened_vertices_are_every_triple_s() {
         // the views of a box and of the teddy, with and without the table, as preshape sees them
@@ -451,7 +425,7 @@ mod tests {
                     let all = boxed(&planes, Vec3::new(0.0, 0.0, 0.2));
                     let screened = vertices(&all, 0.3);
                     assert!(screened.len() >= 8);
-                    assert_eq!(screened, every_triple_s_vertices(&all, 0.3));
+                    assert_eq!(screened, vertices_screened(&all, 0.3, false));
                 }
             }
         }
@@ -479,7 +453,7 @@ mod tests {
                 }
             }
             let all = boxed(&planes, Vec3::zeros());
-            proptest::prop_assert_eq!(vertices(&all, 0.3), every_triple_s_vertices(&all, 0.3));
+            proptest::prop_assert_eq!(vertices(&all, 0.3), vertices_screened(&all, 0.3, false));
         }
     }
 
