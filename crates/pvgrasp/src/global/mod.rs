@@ -183,7 +183,7 @@ impl SearchInput<'_> {
                 fingertip_clears_table(
                     self.table,
                     &self.surface.positions[k],
-                    &self.surface.normals[k],
+                    &self.surface.normals()[k],
                     r,
                 )
             })
@@ -253,7 +253,7 @@ impl SearchInput<'_> {
     fn contacts(&self, points: &[usize]) -> (Vec<Vec3>, Vec<Vec3>) {
         (
             points.iter().map(|&k| self.surface.positions[k]).collect(),
-            points.iter().map(|&k| self.surface.normals[k]).collect(),
+            points.iter().map(|&k| self.surface.normals()[k]).collect(),
         )
     }
 

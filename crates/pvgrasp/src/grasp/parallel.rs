@@ -41,12 +41,8 @@ enum Via {
 }
 
 /// The membrane's side: publishes every state, and stops the membrane when the planner has
-/// gone or the run is cancelled. (Each snapshot's normals are made here, 30 µs a state on the
-/// teddy, 1.8 ms of its membrane's 9.4, though the relaxation needs none. Left to the planner's
-/// thread, always or only where the buffer was empty, the twelve plans of the teddy and the
-/// bottle took as long within the noise: walls 58.5, 57.9 and 60.3 ms on the teddy, 56.9, 56.4
-/// and 55.5 ms on the bottle, means of the plans' medians of five alternating runs. The buffer
-/// is seldom empty: the planner and the trajectory keep the pace as often as the membrane.)
+/// gone or the run is cancelled. (A snapshot's normals are made where they are asked
+/// ([`Snapshot::normal`]): the planner's steps while the surface forms ask a few points'.)
 struct Publisher<'a> {
     tx: Option<Sender<Published>>,
     opts: &'a GraspOptions,
@@ -142,6 +138,8 @@ fn run_planner(
     if opts.keep_snapshots > 0 && kept.last().is_none_or(|k| k.step != last.step) {
         kept.push(last.clone());
     }
+    // the climbs on the surface at rest read the normals of every point they try
+    last.normals();
     let termination = loop {
         if opts.cancelled() {
             return Err(GraspError::Cancelled);

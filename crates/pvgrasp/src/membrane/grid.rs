@@ -26,6 +26,8 @@ pub struct Grid {
     pub parallels: usize,
     neighbours: Vec<Vec<u32>>,
     triangles: Vec<[u32; 3]>,
+    /// The triangles at each point, in the order of `triangles`.
+    incident: Vec<Vec<u32>>,
 }
 
 impl Grid {
@@ -46,11 +48,19 @@ impl Grid {
                     vec![index(i + nm - 1, j), index(i + 1, j), north, down];
             }
         }
+        let triangles = grid_triangles(np, nm);
+        let mut incident = vec![Vec::new(); n];
+        for (t, corners) in triangles.iter().enumerate() {
+            for &i in corners {
+                incident[i as usize].push(t as u32);
+            }
+        }
         Self {
             meridians: nm,
             parallels: np,
-            triangles: grid_triangles(np, nm),
+            triangles,
             neighbours,
+            incident,
         }
     }
 
@@ -183,15 +193,47 @@ impl Grid {
                 n[i as usize] += w;
             }
         }
-        n.into_iter()
-            .map(|v| v.try_normalize(1e-30).unwrap_or_else(Vec3::z))
-            .collect()
+        n.into_iter().map(unit_or_up).collect()
     }
+
+    /// Point `k`'s normal of [`Grid::normals`] alone, the same to the bit: its triangles'
+    /// weighted normals summed in the same order.
+    pub fn normal(&self, positions: &[Vec3], k: usize) -> Vec3 {
+        let mut n = Vec3::zeros();
+        for &t in &self.incident[k] {
+            let [a, b, c] = self.triangles[t as usize].map(|i| positions[i as usize]);
+            n += (b - a).cross(&(c - a));
+        }
+        unit_or_up(n)
+    }
+}
+
+/// `v` made unit, or +z where it is zero.
+fn unit_or_up(v: Vec3) -> Vec3 {
+    v.try_normalize(1e-30).unwrap_or_else(Vec3::z)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_point_s_normal_alone_is_its_normal_among_all_to_the_bit() {
+        let g = Grid::new(12, 9);
+        let mut rng = crate::rng::SplitMix64::new(7);
+        // a lumpy sphere, and one with points on top of each other (zero-area triangles)
+        let mut positions: Vec<Vec3> = (0..g.len())
+            .map(|_| rng.next_unit_vector() * (0.05 + 0.01 * rng.next_f64()))
+            .collect();
+        for pass in 0..2 {
+            let all = g.normals(&positions);
+            for (k, n) in all.iter().enumerate() {
+                assert_eq!(g.normal(&positions, k), *n, "point {k}, pass {pass}");
+            }
+            positions[5] = positions[6];
+            positions[0] = positions[1];
+        }
+    }
 
     #[test]
     fn indices_and_grid_points_are_inverse() {

@@ -44,7 +44,7 @@ use crate::preshape::Ellipsoid;
 use crate::visual_hull::VisualHull;
 use crate::Vec3;
 use std::f64::consts::{PI, TAU};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 mod dynamics;
 mod grid;
@@ -123,18 +123,74 @@ impl Default for MembraneParams {
 
 /// The state after a step, for a planner that reads the surface while it evolves. Point k is
 /// grid point `grid.grid_point(k)`; the grid never changes, so a point keeps its identity.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Its outward unit normals are made when asked: all of them at once ([`Snapshot::normals`]),
+/// or one point's ([`Snapshot::normal`]) while they are not. The planner reads a few points'
+/// normals at each state while the surface forms; made for every point of every state on the
+/// membrane's thread, they held the membrane back: the teddy's plan (Q1, k_cm = 1) 42.1 →
+/// 40.2 ms, its membrane 13.0 → 10.2 ms, medians of 15 alternating plans.
+#[derive(Clone, Debug)]
 pub struct Snapshot {
     pub step: usize,
     /// The grid (shared by every snapshot of one membrane).
     pub grid: Arc<Grid>,
     /// Positions (m).
     pub positions: Vec<Vec3>,
-    /// Outward unit normals.
-    pub normals: Vec<Vec3>,
+    normals: OnceLock<Vec<Vec3>>,
+}
+
+impl PartialEq for Snapshot {
+    fn eq(&self, other: &Self) -> bool {
+        self.step == other.step
+            && self.grid == other.grid
+            && self.positions == other.positions
+            && self.normals() == other.normals()
+    }
 }
 
 impl Snapshot {
+    /// The state at `step` of a membrane on `grid` through `positions` (m).
+    pub fn new(step: usize, grid: Arc<Grid>, positions: Vec<Vec3>) -> Self {
+        Self {
+            step,
+            grid,
+            positions,
+            normals: OnceLock::new(),
+        }
+    }
+
+    /// [`Snapshot::new`] with its normals given (unit, one per point), not made from the
+    /// grid's triangles.
+    pub fn with_normals(
+        step: usize,
+        grid: Arc<Grid>,
+        positions: Vec<Vec3>,
+        normals: Vec<Vec3>,
+    ) -> Self {
+        Self {
+            step,
+            grid,
+            positions,
+            normals: OnceLock::from(normals),
+        }
+    }
+
+    /// Outward unit normals: the area-weighted normals of the grid's triangles at each point
+    /// ([`Grid::normals`]), made on the first call.
+    pub fn normals(&self) -> &[Vec3] {
+        self.normals
+            .get_or_init(|| self.grid.normals(&self.positions))
+    }
+
+    /// Point `k`'s outward unit normal: [`Snapshot::normals`]`()[k]`, made alone (the same to
+    /// the bit, [`Grid::normal`]) while the normals are not made.
+    pub fn normal(&self, k: usize) -> Vec3 {
+        match self.normals.get() {
+            Some(n) => n[k],
+            None => self.grid.normal(&self.positions, k),
+        }
+    }
+
     /// The enclosed volume (m³) and volume centroid c_m (m) of the surface (the planner asks it
     /// of every state: no copy of the mesh).
     pub fn volume_centroid(&self) -> (f64, Vec3) {
@@ -154,11 +210,12 @@ impl Snapshot {
     /// the visual hull or crumples in a concavity it bridges — where its normal says little
     /// about the object's.
     pub fn crease_angle(&self, k: usize) -> f64 {
-        let n = self.normals[k];
+        let normals = self.normals();
+        let n = normals[k];
         self.grid
             .ring(k)
             .into_iter()
-            .map(|m| n.angle(&self.normals[m]))
+            .map(|m| n.angle(&normals[m]))
             .fold(0.0, f64::max)
     }
 }
@@ -268,12 +325,7 @@ impl Membrane {
 
     /// The current state.
     pub fn snapshot(&self) -> Snapshot {
-        Snapshot {
-            step: self.step,
-            grid: Arc::clone(&self.grid),
-            positions: self.positions.clone(),
-            normals: self.normals(),
-        }
+        Snapshot::new(self.step, Arc::clone(&self.grid), self.positions.clone())
     }
 
     /// Evolves to equilibrium or the step cap, calling `on_step` after every step.

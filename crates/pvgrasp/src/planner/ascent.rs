@@ -286,7 +286,7 @@ impl Planner<'_> {
         // whether a fingertip touching grid point k clears the table and has room to hover δ_f
         // off the surface at rest (each point's room found once, `SurfaceQuery::fits_at`)
         let fits_at = |k: usize| {
-            fingertip_clears_table(table, &snap.positions[k], &snap.normals[k], radius)
+            fingertip_clears_table(table, &snap.positions[k], &snap.normals()[k], radius)
                 && rest.as_ref().is_none_or(|q| q.fits_at(k, delta))
         };
         // each contact's grid point: where it is, or the one nearest it
@@ -354,7 +354,7 @@ impl Planner<'_> {
                 let mut known = point_wrenches.borrow_mut();
                 for &(_, k) in m {
                     known[k].get_or_insert_with(|| {
-                        wrenches(&snap.positions[k..=k], &snap.normals[k..=k]).ok()
+                        wrenches(&snap.positions[k..=k], &snap.normals()[k..=k]).ok()
                     });
                 }
                 let views = m
@@ -372,7 +372,7 @@ impl Planner<'_> {
                 let (mut contacts, mut normals) =
                     (current.contacts.clone(), current.normals.clone());
                 for &(i, k) in m {
-                    (contacts[i], normals[i]) = (snap.positions[k], snap.normals[k]);
+                    (contacts[i], normals[i]) = (snap.positions[k], snap.normals()[k]);
                 }
                 (contacts, normals)
             };

@@ -26,7 +26,7 @@ impl Planner<'_> {
     /// The grasp at the contacts' current grid points on `snap`, with forces and hand.
     pub fn evaluate(&mut self, snap: &Snapshot) -> Grasp {
         let contacts: Vec<Vec3> = self.points.iter().map(|&k| snap.positions[k]).collect();
-        let normals: Vec<Vec3> = self.points.iter().map(|&k| snap.normals[k]).collect();
+        let normals: Vec<Vec3> = self.points.iter().map(|&k| snap.normal(k)).collect();
         self.evaluate_at(snap, contacts, normals)
     }
 
@@ -82,7 +82,7 @@ impl Planner<'_> {
                 .zip(off_grid.iter_mut())
                 .map(|(((p, v), &k), kept)| {
                     // at a grid point (not a refined or via point), the point's own
-                    if snap.positions[k] == *p && snap.normals[k] == *v {
+                    if snap.positions[k] == *p && snap.normal(k) == *v {
                         return q.standoff_at(k, delta);
                     }
                     match *kept {

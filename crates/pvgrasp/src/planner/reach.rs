@@ -90,7 +90,7 @@ impl Planner<'_> {
         let to_palm = grasp.palm.inverse();
         let local = |p: Vec3| (to_palm * nalgebra::Point3::from(p)).coords;
         let now = (chain.fingertip(&grasp.joints[f]) - local(grasp.fingertips[i])).norm();
-        let target = local(snap.positions[k] + snap.normals[k] * offset);
+        let target = local(snap.positions[k] + snap.normal(k) * offset);
         let ik = IkOptions {
             tolerance: 1e-4,
             restarts: 0,

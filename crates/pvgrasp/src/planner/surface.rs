@@ -110,7 +110,7 @@ impl SurfaceQuery {
         let t = self.snap.grid.triangles()[tri as usize];
         let w = location.barycentric_coordinates().unwrap_or([1.0 / 3.0; 3]);
         let normal: Vec3 = (0..3)
-            .map(|k| self.snap.normals[t[k] as usize] * w[k])
+            .map(|k| self.snap.normals()[t[k] as usize] * w[k])
             .sum();
         let nearest = (0..3)
             .max_by(|&a, &b| w[a].total_cmp(&w[b]))
@@ -120,7 +120,7 @@ impl SurfaceQuery {
             point: Vec3::new(q.x, q.y, q.z),
             normal: normal
                 .try_normalize(1e-12)
-                .unwrap_or(self.snap.normals[nearest]),
+                .unwrap_or(self.snap.normals()[nearest]),
             nearest,
             inside: proj.is_inside,
         }
@@ -179,7 +179,7 @@ impl SurfaceQuery {
     }
 
     fn fitting_standoff_at(&self, k: usize, delta: f64) -> Option<f64> {
-        let (p, v) = (&self.snap.positions[k], &self.snap.normals[k]);
+        let (p, v) = (&self.snap.positions[k], &self.snap.normals()[k]);
         let &(asked, standoff) =
             self.at_points[k].get_or_init(|| (delta, self.fitting_standoff(p, v, delta)));
         if asked == delta {

@@ -339,9 +339,15 @@ fn a_creased_contact_moves_off_its_crease() {
     let (paper, _, _, _) = plan_climbing(&snap, &e, &fingers, gains.clone(), false, climbing(None));
     let nearest = |p: &Vec3| crate::planner::ascent::nearest_point(&snap.positions, p);
     let k = nearest(&paper.contacts[0]);
-    let mut creased = snap.clone();
     let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 90f64.to_radians());
-    creased.normals[k] = turn * creased.normals[k];
+    let mut normals = snap.normals().to_vec();
+    normals[k] = turn * normals[k];
+    let creased = Snapshot::with_normals(
+        snap.step,
+        snap.grid.clone(),
+        snap.positions.clone(),
+        normals,
+    );
     let threshold = Ascent::default().crease_threshold;
     let worst = |g: &Grasp| {
         g.contacts

@@ -18,10 +18,8 @@ fn ellipsoid(centre: Vec3, semi: Vec3) -> Ellipsoid {
 /// centre by `shape` (identity for the ellipsoid itself).
 fn surface(e: &Ellipsoid, shape: impl Fn(&Vec3) -> Vec3) -> Snapshot {
     let m = Membrane::on_ellipsoid(e, MembraneParams::default());
-    let mut s = m.snapshot();
-    s.positions = s.positions.iter().map(&shape).collect();
-    s.normals = s.grid.normals(&s.positions);
-    s
+    let s = m.snapshot();
+    Snapshot::new(s.step, s.grid, s.positions.iter().map(&shape).collect())
 }
 
 /// Plans to the end on the surface at rest, as the paper (no quality ascent); returns the final
@@ -332,7 +330,7 @@ fn the_standoff_skipping_offsets_is_the_plain_search_to_the_bit() {
     ] {
         let q = SurfaceQuery::new(&snap).unwrap();
         for delta in [0.005, 0.02, 0.04] {
-            for (p, v) in snap.positions.iter().zip(&snap.normals) {
+            for (p, v) in snap.positions.iter().zip(snap.normals()) {
                 let expected = plain(&q, p, v, delta);
                 beyond += usize::from(expected > delta);
                 assert_eq!(
