@@ -149,7 +149,7 @@ fn vertices_screened(planes: &[HalfSpace], scale: f64, screen: bool) -> Vec<Vec3
                 continue;
             }
             let line = screen
-                .then(|| EdgeLine::clipped(planes, i, j, slack))
+                .then(|| EdgeLine::clipped(planes, i, j, nij, slack))
                 .flatten();
             if line.as_ref().is_some_and(EdgeLine::is_empty) {
                 continue;
@@ -199,11 +199,11 @@ struct EdgeLine {
 }
 
 impl EdgeLine {
-    /// The line of planes `i` and `j`, clipped by the others relaxed by `slack` (m); `None` if
-    /// the two are too near parallel to screen by ([`SCREEN_CONDITION`]).
-    fn clipped(planes: &[HalfSpace], i: usize, j: usize, slack: f64) -> Option<Self> {
+    /// The line of planes `i` and `j` (`cross` = n_i × n_j), clipped by the others relaxed by
+    /// `slack` (m); `None` if the two are too near parallel to screen by
+    /// ([`SCREEN_CONDITION`]).
+    fn clipped(planes: &[HalfSpace], i: usize, j: usize, cross: Vec3, slack: f64) -> Option<Self> {
         let (a, b) = (&planes[i], &planes[j]);
-        let cross = a.normal.cross(&b.normal);
         let sine = cross.norm();
         if sine < SCREEN_CONDITION {
             return None;

@@ -138,8 +138,6 @@ fn run_planner(
     if opts.keep_snapshots > 0 && kept.last().is_none_or(|k| k.step != last.step) {
         kept.push(last.clone());
     }
-    // the climbs on the surface at rest read the normals of every point they try
-    last.normals();
     let termination = loop {
         if opts.cancelled() {
             return Err(GraspError::Cancelled);

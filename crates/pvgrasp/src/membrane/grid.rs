@@ -187,8 +187,7 @@ impl Grid {
     pub fn normals(&self, positions: &[Vec3]) -> Vec<Vec3> {
         let mut n = vec![Vec3::zeros(); self.len()];
         for t in &self.triangles {
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            let w = (b - a).cross(&(c - a));
+            let w = area_normal(t, positions);
             for &i in t {
                 n[i as usize] += w;
             }
@@ -201,11 +200,16 @@ impl Grid {
     pub fn normal(&self, positions: &[Vec3], k: usize) -> Vec3 {
         let mut n = Vec3::zeros();
         for &t in &self.incident[k] {
-            let [a, b, c] = self.triangles[t as usize].map(|i| positions[i as usize]);
-            n += (b - a).cross(&(c - a));
+            n += area_normal(&self.triangles[t as usize], positions);
         }
         unit_or_up(n)
     }
+}
+
+/// Triangle `t`'s normal through `positions`, twice its area long.
+fn area_normal(t: &[u32; 3], positions: &[Vec3]) -> Vec3 {
+    let [a, b, c] = t.map(|i| positions[i as usize]);
+    (b - a).cross(&(c - a))
 }
 
 /// `v` made unit, or +z where it is zero.

@@ -304,6 +304,8 @@ impl<'h> Planner<'h> {
             return self.ended;
         }
         if at_rest {
+            // the climbs on the surface at rest read the normals of every point they try
+            snap.normals();
             self.rest_surface(snap);
         }
         let grasp = self.evaluate(snap);
