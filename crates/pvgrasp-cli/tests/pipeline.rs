@@ -373,7 +373,13 @@ fn compare_writes_table_one() {
             (k, m)
         );
         assert!(r["local"].as_f64().unwrap() >= 0.0 && r["global"].as_f64().unwrap() > 0.0);
-        assert!(r["d_m_mm"].as_f64().unwrap() >= 0.0);
+        let d_m = r["d_m_mm"].as_f64().unwrap();
+        assert!(d_m >= 0.0);
+        // the optimum's family: d_M to its nearest member is never above d_M to the optimum
+        let near = r["d_m_near_mm"].as_f64().unwrap();
+        assert!((0.0..=d_m).contains(&near), "{near} against {d_m}");
+        let spread = r["optimum_spread_mm"].as_f64().unwrap();
+        assert!(spread >= 0.0 && (r["near_optima"].as_u64().unwrap() > 0 || spread == 0.0));
         // the serial method: the reconstruction, the search, then the trajectory to its grasp
         let part = |k: &str| r[k].as_f64().unwrap();
         assert!(part("global_search_ms") > 0.0 && part("global_trajectory_ms") > 0.0);
@@ -385,6 +391,7 @@ fn compare_writes_table_one() {
     assert!(std::fs::read_to_string(out.join("compare.md"))
         .unwrap()
         .contains("| 1 | Q3 |"));
+    assert!(printed.contains("| near optima |"), "{printed}");
     let missing = dir.join("none");
     fails(
         &["compare", "no-such.obj", "--out", s(&missing)],

@@ -12,7 +12,7 @@ use crate::output::Staged;
 use anyhow::{Context, Result};
 use pvgrasp::capture::capture;
 use pvgrasp::global::compare::{table_one, Table, LOCAL_PAIR_RING};
-use pvgrasp::global::GlobalOptions;
+use pvgrasp::global::{GlobalOptions, NEAR_OPTIMUM};
 use pvgrasp::views::{self, LoadOptions};
 use serde_json::json;
 use std::path::Path;
@@ -44,8 +44,9 @@ pub fn markdown(object: &str, table: &Table) -> String {
     let mut out = format!(
         "Table I for {object}: local (parallel) vs global (serial) grasps\n\n\
          Local: {}.\n\n\
-         | k_cm | measure | local | global | local/global | d_M (mm) | local (ms) | global (ms) |\n\
-         |---:|---|---:|---:|---:|---:|---:|---:|\n",
+         | k_cm | measure | local | global | local/global | d_M (mm) | local (ms) | global (ms) \
+         | near optima | their spread (mm) | d_M to the nearest (mm) |\n\
+         |---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
         table.local_method
     );
     for r in &table.rows {
@@ -56,16 +57,25 @@ pub fn markdown(object: &str, table: &Table) -> String {
             "-".into()
         };
         out.push_str(&format!(
-            "| {} | {} | {:.4} | {:.4} | {ratio} | {:.1} | {:.0} | {:.0} |\n",
+            "| {} | {} | {:.4} | {:.4} | {ratio} | {:.1} | {:.0} | {:.0} | {} | {:.1} | {:.1} |\n",
             r.k_cm,
             r.measure.name().to_uppercase(),
             r.local,
             r.global,
             r.d_m * 1e3,
             r.local_ms,
-            r.global_ms
+            r.global_ms,
+            r.near_optima,
+            r.optimum_spread * 1e3,
+            r.d_m_near * 1e3
         ));
     }
+    out.push_str(&format!(
+        "\nNear optima: the global search's other refined grasps within {:.0}% of its optimum; \
+         their spread, the largest d_M from one of them to the optimum; the last column, d_M to \
+         the optimum or the nearest of them.\n",
+        100.0 * NEAR_OPTIMUM
+    ));
     if table.rows.iter().any(|r| !r.local_within_limits) {
         out.push_str(
             "\n\\* The local grasp lies outside the global search's plane limits: the climb kept \
@@ -90,6 +100,9 @@ pub fn compare_json(object: &str, table: &Table) -> serde_json::Value {
             json!({
                 "k_cm": r.k_cm, "measure": r.measure.name(), "local": r.local,
                 "global": r.global, "d_m_mm": r.d_m * 1e3,
+                "near_optima": r.near_optima,
+                "optimum_spread_mm": r.optimum_spread * 1e3,
+                "d_m_near_mm": r.d_m_near * 1e3,
                 "local_ms": r.local_ms, "global_ms": r.global_ms,
                 "global_search_ms": r.global_search_ms,
                 "global_trajectory_ms": r.global_trajectory_ms,

@@ -222,6 +222,7 @@ pub fn run(args: Args) -> Result<()> {
         "contact to the nearest global one; local (ms) the whole parallel plan, global (ms) the"
     );
     println!("serial reconstruction, the search and the trajectory to its grasp (compare.json");
-    println!("says what was searched, and each part's time).");
+    println!("says what was searched, and each part's time); near optima, the search's other");
+    println!("grasps within 1% of its optimum, which show whether that optimum stands alone.");
     Ok(())
 }

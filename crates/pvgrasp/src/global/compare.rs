@@ -41,6 +41,15 @@ pub struct TableRow {
     pub global: f64,
     /// d_M: the largest distance from a local contact to the nearest global contact (m).
     pub d_m: f64,
+    /// Whether the optimum stands alone: how many other grasps the global search's
+    /// refinement reached within `global::NEAR_OPTIMUM` of its value, the largest d_M from one
+    /// of them to the optimum (m; 0 when none), and the least d_M from the local grasp to the
+    /// optimum or one of them (m; `d_m` when none is nearer). A large d_M with a large spread
+    /// is the local grasp on another member of the optimum's family; with none, the local
+    /// climbs ended on another local optimum.
+    pub near_optima: usize,
+    pub optimum_spread: f64,
+    pub d_m_near: f64,
     /// Wall times (ms): the local parallel plan (reconstruction, planning and trajectory
     /// together), and the serial global method (the reconstruction to rest and the hand
     /// preshape, then this measure's search, then the trajectory to its grasp: Fig. 1's serial
@@ -215,20 +224,31 @@ pub fn table_one(
                 ));
             }
             let trajectory_ms = t.elapsed().as_secs_f64() * 1e3;
-            let (value, contacts, search) = match found {
-                Some(g) => (g.value, g.contacts, g.search),
+            let (value, contacts, near, search) = match found {
+                Some(g) => (g.value, g.contacts, g.near_optima, g.search),
                 None => (
                     0.0,
+                    Vec::new(),
                     Vec::new(),
                     "no feasible grasp among the candidates".into(),
                 ),
             };
+            let d_m = largest_nearest_distance(&plan.grasp.contacts, &contacts);
             rows.push(TableRow {
                 k_cm,
                 measure,
                 local: quality.map_or(0.0, |q| measure.of(&q)),
                 global: value,
-                d_m: largest_nearest_distance(&plan.grasp.contacts, &contacts),
+                d_m,
+                near_optima: near.len(),
+                optimum_spread: near
+                    .iter()
+                    .map(|c| largest_nearest_distance(c, &contacts))
+                    .fold(0.0, f64::max),
+                d_m_near: near
+                    .iter()
+                    .map(|c| largest_nearest_distance(&plan.grasp.contacts, c))
+                    .fold(d_m, f64::min),
                 local_ms: *local_ms,
                 global_ms: reconstruction_ms + search_ms + trajectory_ms,
                 global_search_ms: search_ms,

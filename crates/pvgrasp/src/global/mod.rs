@@ -37,7 +37,7 @@ pub mod compare;
 mod fit;
 mod refine;
 mod sampling;
-use refine::{refine, seeds, SEED_SEPARATION};
+use refine::{best_and_near, refine, seeds, SEED_SEPARATION};
 use sampling::{farthest_points, subsets};
 
 pub use fit::{hand_fits, HandFit};
@@ -123,9 +123,18 @@ pub struct GlobalResult {
     pub measured: usize,
     /// Refinement moves made.
     pub refinement_moves: usize,
+    /// The contacts (m, fingers' order) of the refinement's other grasps within
+    /// [`NEAR_OPTIMUM`] of `value`, each set of contacts once (and not the optimum's, whichever
+    /// fingers take them), best first: where the optimum is one of a
+    /// family (turned about a symmetry axis, say), the family's members the refinement found.
+    pub near_optima: Vec<Vec<Vec3>>,
     /// The candidate set and the method, in words.
     pub search: String,
 }
+
+/// How near the optimum's value (a share of it) the refinement's other grasps count as equally
+/// good ([`GlobalResult::near_optima`]).
+pub const NEAR_OPTIMUM: f64 = 0.01;
 
 /// What a search needs of the object and the hand.
 pub struct SearchInput<'a> {
@@ -417,11 +426,7 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
         .map(|s| refine(input, opts, s))
         .collect();
     let moves = refined.iter().map(|r| r.1).sum::<usize>();
-    let (best, _) = refined.into_iter().max_by(|a, b| {
-        a.0.value
-            .total_cmp(&b.0.value)
-            .then_with(|| b.0.points.cmp(&a.0.points))
-    })?;
+    let (best, near_optima) = best_and_near(input, refined.into_iter().map(|r| r.0).collect())?;
     let (contacts, normals) = input.contacts(&best.points);
     let quality = input.quality(&best.points, opts)?;
     let through = if opts.through_center_of_mass {
@@ -469,6 +474,7 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
         subsets: subsets_count,
         measured,
         refinement_moves: moves,
+        near_optima,
         search,
     })
 }

@@ -2,7 +2,7 @@
 //! grasps met, and of the best of those apart from one another, over the membrane's grid.
 
 use super::compare::largest_nearest_distance;
-use super::{GlobalOptions, Measure, Scored, SearchInput, REFINED};
+use super::{GlobalOptions, Measure, Scored, SearchInput, NEAR_OPTIMUM, REFINED};
 use crate::planner::stage_moves;
 use crate::quality::hull::convex_hull;
 use crate::quality::{bound_directions, cone_wrenches};
@@ -12,6 +12,42 @@ use rayon::prelude::*;
 /// Seeds of the refinement closer than this to a better one (m, the largest distance from one
 /// of a grasp's contacts to the nearest of the other's: d_M) are left for farther ones.
 pub(super) const SEED_SEPARATION: f64 = 0.01;
+
+/// The best of the refined grasps `refined` (of equal values, the lower points first), and the
+/// contacts (m) of the others within `NEAR_OPTIMUM` of its value, best first, each set of
+/// contacts once and not the best's (whichever fingers take them).
+pub(super) fn best_and_near(
+    input: &SearchInput,
+    mut refined: Vec<Scored>,
+) -> Option<(Scored, Vec<Vec<Vec3>>)> {
+    refined.sort_by(|a, b| {
+        b.value
+            .total_cmp(&a.value)
+            .then_with(|| a.points.cmp(&b.points))
+    });
+    let mut refined = refined.into_iter();
+    let best = refined.next()?;
+    let sorted = |points: &[usize]| {
+        let mut p = points.to_vec();
+        p.sort_unstable();
+        p
+    };
+    let mut seen = vec![sorted(&best.points)];
+    let least = best.value - NEAR_OPTIMUM * best.value.abs();
+    let near = refined
+        .take_while(|s| s.value >= least)
+        .filter(|s| {
+            let key = sorted(&s.points);
+            let new = !seen.contains(&key);
+            if new {
+                seen.push(key);
+            }
+            new
+        })
+        .map(|s| input.contacts(&s.points).0)
+        .collect();
+    Some((best, near))
+}
 
 /// The seeds of the refinement from `met` (best first): the `REFINED` best grasps, and the
 /// `REFINED` best of those farther than `SEED_SEPARATION` from every better one of them.

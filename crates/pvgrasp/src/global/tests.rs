@@ -1,4 +1,4 @@
-use super::refine::{best_fitting, refinement_trials};
+use super::refine::{best_and_near, best_fitting, refinement_trials};
 use super::*;
 use crate::hand::preshape_hand;
 use crate::membrane::{Membrane, MembraneParams};
@@ -98,6 +98,74 @@ fn branch_and_bound_finds_the_best_subset_and_beats_random_grasps() {
     let plane = GraspPlane::fit(&p, &Vec3::z());
     assert!((c - plane.centroid).dot(&plane.normal).abs() <= 2e-3);
     assert!(found.search.contains("farthest-point"));
+    // the near optima: other sets of contacts, each within 1% of the optimum's value and not
+    // above it (the ellipsoid is round about z: its optima come in a family)
+    let points_of = |contacts: &[Vec3]| -> Vec<usize> {
+        let at = |q: &Vec3| snap.positions.iter().position(|p| p == q).unwrap();
+        contacts.iter().map(at).collect()
+    };
+    let sorted = |mut p: Vec<usize>| {
+        p.sort_unstable();
+        p
+    };
+    assert!(
+        !found.near_optima.is_empty(),
+        "no near optimum on a round object"
+    );
+    let mut sets = vec![sorted(found.points.clone())];
+    for near in &found.near_optima {
+        let points = points_of(near);
+        let v = input.value(&points, &opts).unwrap();
+        assert!(
+            v <= found.value && v >= (1.0 - NEAR_OPTIMUM) * found.value,
+            "{v} against {}",
+            found.value
+        );
+        let set = sorted(points);
+        assert!(!sets.contains(&set), "a set of contacts twice");
+        sets.push(set);
+    }
+}
+
+/// The best of the refined grasps is the highest, of equal values the lower points; the near
+/// optima are the others within `NEAR_OPTIMUM` of it, best first, each set of contacts once
+/// and never the best's in another finger order.
+#[test]
+fn the_near_optima_are_the_other_sets_of_contacts_within_a_hundredth() {
+    let (snap, c, rho, hand, pre) = setup(3);
+    let input = SearchInput::new(&snap, c, rho, &hand, &pre, TABLE);
+    let fit = HandFit {
+        palm: nalgebra::Isometry3::identity(),
+        joints: Vec::new(),
+        residual: 0.0,
+    };
+    let scored = |points: [usize; 3], value: f64| Scored {
+        points: points.to_vec(),
+        value,
+        hand: fit.clone(),
+    };
+    let refined = vec![
+        scored([7, 8, 9], 0.985),
+        scored([1, 2, 3], 1.0),
+        scored([4, 5, 6], 0.995),
+        scored([3, 1, 2], 1.0),
+        scored([0, 1, 2], 1.0),
+        scored([4, 5, 6], 0.995),
+        scored([2, 1, 0], 1.0),
+        scored([10, 11, 12], 0.991),
+    ];
+    let (best, near) = best_and_near(&input, refined).unwrap();
+    assert_eq!(best.points, vec![0, 1, 2]);
+    let contacts = |p: [usize; 3]| p.map(|k| snap.positions[k]).to_vec();
+    assert_eq!(
+        near,
+        vec![
+            contacts([1, 2, 3]),
+            contacts([4, 5, 6]),
+            contacts([10, 11, 12])
+        ]
+    );
+    assert!(best_and_near(&input, Vec::new()).is_none());
 }
 
 /// The refinement's step, ranked by the measure's bound and measured a batch at a time, takes
