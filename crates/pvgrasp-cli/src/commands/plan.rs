@@ -370,7 +370,10 @@ impl Planned<'_> {
                 "wall_ms": t.wall,
                 "stages_sum_ms": t.sum(),
                 "ratio": t.wall / t.sum().max(1e-9),
-                "rule": "one planner step per published membrane snapshot; buffer of 4",
+                "rule": format!(
+                    "one planner step per published membrane snapshot; buffer of {}",
+                    opts.buffer
+                ),
             });
         }
         grasp["warnings"] = json!(warnings);
