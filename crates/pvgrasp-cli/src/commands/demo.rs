@@ -223,6 +223,9 @@ pub fn run(args: Args) -> Result<()> {
     );
     println!("serial reconstruction, the search and the trajectory to its grasp (compare.json");
     println!("says what was searched, and each part's time); near optima, the search's other");
-    println!("grasps within 1% of its optimum, which show whether that optimum stands alone.");
+    println!(
+        "grasps within {:.0}% of its optimum, which show whether that optimum stands alone.",
+        100.0 * pvgrasp::global::NEAR_OPTIMUM
+    );
     Ok(())
 }

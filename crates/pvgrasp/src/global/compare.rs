@@ -41,10 +41,11 @@ pub struct TableRow {
     pub global: f64,
     /// d_M: the largest distance from a local contact to the nearest global contact (m).
     pub d_m: f64,
-    /// Whether the optimum stands alone: how many other grasps the global search's
-    /// refinement reached within `global::NEAR_OPTIMUM` of its value, the largest d_M from one
-    /// of them to the optimum (m; 0 when none), and the least d_M from the local grasp to the
-    /// optimum or one of them (m; `d_m` when none is nearer). A large d_M with a large spread
+    /// Whether the optimum stands alone: how many other sets of contacts the global search's
+    /// refinement reached within `global::NEAR_OPTIMUM` of its value
+    /// (`GlobalResult::near_optima`), the largest d_M from one of them to the optimum (m; 0
+    /// when none), and the least d_M from the local grasp to the optimum or one of them (m;
+    /// `d_m` when none is nearer). A large d_M with a large spread
     /// is the local grasp on another member of the optimum's family; with none, the local
     /// climbs ended on another local optimum.
     pub near_optima: usize,

@@ -124,9 +124,9 @@ pub struct GlobalResult {
     /// Refinement moves made.
     pub refinement_moves: usize,
     /// The contacts (m, fingers' order) of the refinement's other grasps within
-    /// [`NEAR_OPTIMUM`] of `value`, each set of contacts once (and not the optimum's, whichever
-    /// fingers take them), best first: where the optimum is one of a
-    /// family (turned about a symmetry axis, say), the family's members the refinement found.
+    /// [`NEAR_OPTIMUM`] of `value`, best first, each set of contacts once and never the
+    /// optimum's (whichever fingers take them): where the optimum is one of a family (turned
+    /// about an axis of symmetry, say), the members of it the refinement found.
     pub near_optima: Vec<Vec<Vec3>>,
     /// The candidate set and the method, in words.
     pub search: String,
