@@ -372,7 +372,7 @@ impl Planned<'_> {
                 "ratio": t.wall / t.sum().max(1e-9),
                 "rule": format!(
                     "one planner step per published membrane snapshot; buffer of {}",
-                    opts.buffer
+                    opts.buffer_size()
                 ),
             });
         }

@@ -103,6 +103,11 @@ impl GraspOptions {
         params
     }
 
+    /// The parallel mode's buffers' size: `buffer`, at least 1.
+    pub fn buffer_size(&self) -> usize {
+        self.buffer.max(1)
+    }
+
     /// Whether the snapshot of membrane step `step` is kept (see `keep_snapshots`).
     fn keeps(&self, step: usize) -> bool {
         self.keep_snapshots > 0 && step.is_multiple_of(self.keep_snapshots)

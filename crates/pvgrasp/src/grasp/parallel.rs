@@ -203,8 +203,8 @@ pub(super) fn plan(
     opts: &GraspOptions,
 ) -> Result<GraspPlan, GraspError> {
     let t0 = Instant::now();
-    let (snap_tx, snap_rx) = bounded(opts.buffer.max(1));
-    let (via_tx, via_rx) = bounded(opts.buffer.max(1));
+    let (snap_tx, snap_rx) = bounded(opts.buffer_size());
+    let (via_tx, via_rx) = bounded(opts.buffer_size());
     let (reconstructed, planned, generated) = std::thread::scope(|scope| {
         let planner = scope.spawn(move || run_planner(snap_rx, via_tx, hand, table, opts));
         let trajectory = scope.spawn(move || run_trajectory(via_rx, hand, opts));
