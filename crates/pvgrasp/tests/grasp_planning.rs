@@ -244,25 +244,27 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
     // fingertips hover farther than δ_f + 2 mm from it (none of 100 now; 1 with the one-ring
     // climb, 3 before the ascent's plateau ranking changed which grasps it climbs to)
     assert!(departing.len() <= 2, "{departing:?}");
-    // a joint stepping more than 0.25 rad between two samples: the finger changed branch
+    // a joint stepping more than 0.25 rad between two samples: the finger changed branch, or
+    // it moved fast (as it straightens, nearing its stretched singularity)
     let jumps = failing(
         &runs,
         "trajectories keep every joint step within 0.25 rad",
         |r| r.2 > 0.25,
     );
     // (10 of 100 before a closing that flips a finger's abduction went to joint space; now 2,
-    // both a little over the bar mid-approach)
+    // both a little over the bar mid-approach: random_011 with 4 fingers and random_022 with
+    // 3, each a finger straightening onto its distal joint's limit over eight or nine
+    // samples, the largest step 0.27 / 0.28 rad, not a change of branch)
     assert!(
         jumps.len() <= 3,
-        "{} of {} trajectories change branch: {jumps:?}",
+        "{} of {} trajectories step a joint by more than 0.25 rad: {jumps:?}",
         jumps.len(),
         runs.len()
     );
     // random_022 with four fingers is at the edge: its refinement holds one contact at its
     // finger's reach, whose held-back force follows the IK's shortfall from step to step, and
-    // the steps shrink with it; it converges after 2,089 of the 3,000 steps with nalgebra's IK
-    // and cycles with the allocation-free one (the same method, other roundings), and the
-    // other way round on `render`'s views of it
+    // the steps shrink with it; it converges after 2,183 of the 3,000 steps (all 100 converge),
+    // and has ended at the cap with other roundings of the same IK
     assert!(
         open.len() <= 1,
         "{} of {} runs did not converge: {open:?}",
