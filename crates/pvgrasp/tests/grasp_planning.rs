@@ -204,7 +204,7 @@ fn failing<'a>(runs: &'a [Run], what: &str, fails: impl Fn(&Run) -> bool) -> Vec
 /// Every genus-0 corpus object, captured at 640x480: three and four fingers. Every final
 /// contact on the final surface and reached within the joint limits (IK residual ≤ 1 mm), the
 /// closed hand on the contacts within 1 mm (in `check`); the approach δ_f ± 2 mm off the
-/// true surface on all but 5 runs; at most 3 trajectories with a joint stepping more than 0.25 rad
+/// true surface on all but 2 runs; no trajectory with a joint stepping more than 0.25 rad
 /// between two samples; the planner converged on every run (where the forces press a contact
 /// against its finger's reach or into a crease, the refinement pins it there) on all but one.
 #[test]
@@ -244,19 +244,18 @@ fn corpus_objects_get_a_reachable_grasp_on_their_surface() {
     // fingertips hover farther than δ_f + 2 mm from it (none of 100 now; 1 with the one-ring
     // climb, 3 before the ascent's plateau ranking changed which grasps it climbs to)
     assert!(departing.len() <= 2, "{departing:?}");
-    // a joint stepping more than 0.25 rad between two samples: the finger changed branch, or
-    // it moved fast (as it straightens, nearing its stretched singularity)
+    // a joint stepping more than 0.25 rad between two samples: the finger changed branch (the
+    // generator halves a step past it where the fingertip moves on, `trajectory::batch`)
     let jumps = failing(
         &runs,
         "trajectories keep every joint step within 0.25 rad",
         |r| r.2 > 0.25,
     );
-    // (10 of 100 before a closing that flips a finger's abduction went to joint space; now 2,
-    // both a little over the bar mid-approach: random_011 with 4 fingers and random_022 with
-    // 3, each a finger straightening onto its distal joint's limit over eight or nine
-    // samples, the largest step 0.27 / 0.28 rad, not a change of branch)
+    // (10 of 100 before a closing that flips a finger's abduction went to joint space; 2
+    // before the halving, random_011 with 4 fingers and random_022 with 3, each a finger
+    // straightening onto its distal joint's limit, 0.27 / 0.28 rad in one sample; none now)
     assert!(
-        jumps.len() <= 3,
+        jumps.is_empty(),
         "{} of {} trajectories step a joint by more than 0.25 rad: {jumps:?}",
         jumps.len(),
         runs.len()

@@ -8,9 +8,13 @@
 //! planner's climbs end by pushing the chosen climb's via points all at once (55 of them, 440
 //! samples, on the teddy's k_cm = 1 Q1 plan), which the generator made one sample at a time on
 //! one core (4.3 ms) after every other stage had ended. Each sample comes out the same, bit for
-//! bit, however the batch is split: a finger's arithmetic is the same, in the same order.
+//! bit, however the batch is split: a finger's arithmetic is the same, in the same order. A step
+//! that moves a joint past `JUMP` for a fingertip moving on is halved and the batch made again
+//! (`flush`): a sample and whether to halve the step into it depend only on the samples before
+//! it, in whichever batch they were made.
 
-use super::follow::follow;
+use super::closing::FLIP_MOVE;
+use super::follow::{follow, JUMP};
 use super::spline::{bspline, bspline_rotation};
 use super::{Pending, TrajectoryGenerator, TrajectorySample, REACH};
 use crate::hand::{IkOptions, IkSolution};
@@ -18,12 +22,53 @@ use crate::Vec3;
 use nalgebra::{DVector, Isometry3, Translation3};
 
 /// A sample waiting for its fingers: at `s` (0 to 1) of B-spline segment `segment` (control
-/// points `segment`..`segment` + 4), its newest via point `via`.
+/// points `segment`..`segment` + 4), its newest via point `via`, and how many times the step
+/// from the sample before was halved (`halvings`: 0, a unit over `samples_per_step`).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Queued {
     pub segment: usize,
     pub s: f64,
     pub via: usize,
+    pub halvings: u32,
+}
+
+impl Queued {
+    /// Its place in segments.
+    fn u(&self) -> f64 {
+        self.segment as f64 + self.s
+    }
+
+    /// The sample halfway from `before` (at `u_before`, via point `via_before`) to this one,
+    /// and this one, each half as far from the one before.
+    fn halved(self, u_before: f64, via_before: usize) -> [Queued; 2] {
+        let halvings = self.halvings + 1;
+        let u = 0.5 * (u_before + self.u());
+        let segment = (u.floor() as usize).min(self.segment);
+        let via = if segment == self.segment {
+            self.via
+        } else {
+            via_before
+        };
+        [
+            Queued {
+                segment,
+                s: u - segment as f64,
+                via,
+                halvings,
+            },
+            Queued { halvings, ..self },
+        ]
+    }
+}
+
+/// How many times the step into a sample may be halved (`TrajectoryGenerator::flush`).
+const HALVINGS: u32 = 3;
+
+/// How far (m) a touch point that moved by `moved` over a step halved `halvings` times would
+/// move over a whole step, at that speed: the flips' test (a joint jumping while the touch point
+/// hardly moves, `closing::bridge_flips`) and the halving's ask it of a step, halved or not.
+pub(super) fn moved_a_step(moved: Vec3, halvings: u32) -> f64 {
+    moved.norm() * f64::from(1u32 << halvings)
 }
 
 /// The batch size (samples) from which the fingers are made on threads of their own, once the
@@ -137,19 +182,86 @@ impl TrajectoryGenerator<'_> {
     }
 
     /// Makes the samples queued (see the module documentation) and appends them to the
-    /// approach.
+    /// approach. Where a finger's joint steps past `JUMP` into a sample while its touch point
+    /// moves `FLIP_MOVE` or more (a fast joint, not a flip, which `closing::bridge_flips`
+    /// bridges), the step is halved, a sample put halfway, and the batch made again from
+    /// there, up to `HALVINGS` times a step: a finger straightening onto its distal joint's
+    /// limit, nearing its stretched singularity, stepped that joint 0.27 rad in one sample on
+    /// two corpus trajectories (random_011 with 4 fingers, random_022 with 3, at 640x480).
     pub(super) fn flush(&mut self) {
-        let batch = std::mem::take(&mut self.queued);
+        let mut batch = std::mem::take(&mut self.queued);
         if batch.is_empty() {
             return;
         }
+        let (palms, paths) = loop {
+            let (palms, paths) = self.batch_paths(&batch);
+            match self.first_fast_step(&batch, &paths) {
+                Some(k) if batch[k].halvings < HALVINGS => {
+                    let (u, via) = if k == 0 {
+                        let last = self.approach.last().expect("a sample before the first");
+                        (last.u, last.sample.via)
+                    } else {
+                        (batch[k - 1].u(), batch[k - 1].via)
+                    };
+                    let halves = batch[k].halved(u, via);
+                    batch.splice(k..=k, halves);
+                }
+                _ => break (palms, paths),
+            }
+        };
+        for (i, path) in paths.iter().enumerate() {
+            self.max_residual = self.max_residual.max(path.worst);
+            if let Some(q) = path.joints.last() {
+                self.joints[self.fingers[i]] = q.clone();
+            }
+        }
+        for (k, (b, palm)) in batch.iter().zip(palms).enumerate() {
+            self.approach.push(Pending {
+                u: b.u(),
+                halvings: b.halvings,
+                sample: TrajectorySample {
+                    t: 0.0,
+                    points: paths.iter().map(|p| p.points[k]).collect(),
+                    normals: paths.iter().map(|p| p.normals[k]).collect(),
+                    joints: paths.iter().map(|p| p.joints[k].clone()).collect(),
+                    offset: self.safety_distance,
+                    palm,
+                    via: b.via,
+                },
+            });
+        }
+    }
+
+    /// The first sample of `batch` into which a finger's joint steps past `JUMP` (from the
+    /// sample before, the approach's last for the first) while its touch point moves
+    /// `FLIP_MOVE` or more a whole step (`moved_a_step`).
+    fn first_fast_step(&self, batch: &[Queued], paths: &[FingerPath]) -> Option<usize> {
+        (0..batch.len()).find(|&k| {
+            paths.iter().enumerate().any(|(i, path)| {
+                let before = if k == 0 {
+                    self.approach
+                        .last()
+                        .map(|p| (&p.sample.joints[i], p.sample.points[i]))
+                } else {
+                    Some((&path.joints[k - 1], path.points[k - 1]))
+                };
+                before.is_some_and(|(q, point)| {
+                    (&path.joints[k] - q).amax() > JUMP
+                        && moved_a_step(path.points[k] - point, batch[k].halvings) >= FLIP_MOVE
+                })
+            })
+        })
+    }
+
+    /// Every finger's samples at `batch` from its present joints, and the palms there.
+    fn batch_paths(&self, batch: &[Queued]) -> (Vec<Isometry3<f64>>, Vec<FingerPath>) {
         let palms: Vec<Isometry3<f64>> =
             batch.iter().map(|b| self.palm_at(b.segment, b.s)).collect();
         let n = self.fingers.len();
         let paths: Vec<FingerPath> =
             if batch.len() >= THREADED_FROM && n > 1 && self.surface.is_some() {
-                let this = &*self;
-                let (batch, palms) = (&batch, &palms);
+                let this = self;
+                let palms = &palms;
                 std::thread::scope(|scope| {
                     let others: Vec<_> = (1..n)
                         .map(|i| scope.spawn(move || this.finger_path(i, batch, palms)))
@@ -164,29 +276,8 @@ impl TrajectoryGenerator<'_> {
                         .collect()
                 })
             } else {
-                (0..n)
-                    .map(|i| self.finger_path(i, &batch, &palms))
-                    .collect()
+                (0..n).map(|i| self.finger_path(i, batch, &palms)).collect()
             };
-        for (i, path) in paths.iter().enumerate() {
-            self.max_residual = self.max_residual.max(path.worst);
-            if let Some(q) = path.joints.last() {
-                self.joints[self.fingers[i]] = q.clone();
-            }
-        }
-        for (k, (b, palm)) in batch.iter().zip(palms).enumerate() {
-            self.approach.push(Pending {
-                u: b.segment as f64 + b.s,
-                sample: TrajectorySample {
-                    t: 0.0,
-                    points: paths.iter().map(|p| p.points[k]).collect(),
-                    normals: paths.iter().map(|p| p.normals[k]).collect(),
-                    joints: paths.iter().map(|p| p.joints[k].clone()).collect(),
-                    offset: self.safety_distance,
-                    palm,
-                    via: b.via,
-                },
-            });
-        }
+        (palms, paths)
     }
 }

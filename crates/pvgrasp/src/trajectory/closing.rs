@@ -20,6 +20,7 @@
 //! pass the surface between two), and the finger stays clear of the others; else the IK's path
 //! stays, flip and all.
 
+use super::batch::moved_a_step;
 use super::follow::JUMP;
 use super::spline::quintic;
 use super::{Pending, TrajectorySample};
@@ -33,9 +34,9 @@ use nalgebra::DVector;
 const PENETRATION: f64 = 1e-3;
 
 /// On the approach, a joint step past [`JUMP`] is a flip where the touch point moves less than
-/// this (m) from one sample to the next (on the teddy's flip, 0.5 mm for 2.4 rad); where it
+/// this (m) from one sample to the next (over a whole step, `batch::moved_a_step`) (on the teddy's flip, 0.5 mm for 2.4 rad); where it
 /// moves farther, the IK follows a fast target (via points far apart) and its path stays.
-const FLIP_MOVE: f64 = 1e-3;
+pub(super) const FLIP_MOVE: f64 = 1e-3;
 
 /// The half-widths (samples each side of a flip) a bridge on the approach tries, narrowest
 /// first.
@@ -183,7 +184,8 @@ pub(super) fn bridge_flips(
             let (s, t) = (&approach[k].sample, &approach[k + 1].sample);
             // a flip: the joints jump while the touch point hardly moves (not a fast target)
             let step = joint_step(&s.joints[i], &t.joints[i]);
-            if step <= JUMP || (t.points[i] - s.points[i]).norm() >= FLIP_MOVE {
+            let moved = moved_a_step(t.points[i] - s.points[i], approach[k + 1].halvings);
+            if step <= JUMP || moved >= FLIP_MOVE {
                 k += 1;
                 continue;
             }

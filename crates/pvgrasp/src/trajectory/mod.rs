@@ -36,9 +36,12 @@
 //! - Joints: every sample's fingertip centre (touch point + fingertip radius along v_i) by each
 //!   finger's IK, warm-started from the previous sample, within the joint limits, and where
 //!   that misses or jumps, the solution nearest the previous sample's among a few more starts
-//!   (`follow`); the palm follows the smoothed palm poses. The samples are made a batch of via
-//!   points at a time, finger by finger, the fingers on threads of their own when the batch is
-//!   large (`batch.rs`; the same samples, bit for bit).
+//!   (`follow`); the palm follows the smoothed palm poses. Where a joint still steps past
+//!   0.25 rad into a sample while the fingertip moves on (a finger straightening fast near
+//!   its stretched singularity, not a flip), a sample is put halfway and the step halved, up
+//!   to three times (`samples_per_step` is the least density, not the only one). The samples
+//!   are made a batch of via points at a time, finger by finger, the fingers on threads of
+//!   their own when the batch is large (`batch.rs`; the same samples, bit for bit).
 //! - Timing: a segment takes Δ = `step_time`, or longer where that would move a joint faster
 //!   than its velocity limit or a fingertip faster than `max_fingertip_speed`. The time per
 //!   unit of spline parameter is a cubic B-spline whose control values are the largest of those
@@ -76,7 +79,8 @@ pub struct TrajectoryParams {
     /// the lag behind the planner's grid jumps short enough that the path stays δ_f ± 2 mm off
     /// the surface on 91 of 104 corpus runs, 0.3 on 87).
     pub smoothing: f64,
-    /// Samples per segment.
+    /// Samples per segment (at least: `batch.rs` halves a step where a joint would move past
+    /// 0.25 rad in it).
     pub samples_per_step: usize,
     /// The closing phase's time before stretching (s) and its samples.
     pub closing_time: f64,
@@ -226,10 +230,13 @@ impl Control {
     }
 }
 
-/// A sample before its time is known: its place in B-spline segments (one unit a segment).
+/// A sample before its time is known: its place in B-spline segments (one unit a segment), and
+/// how many times the step from the sample before was halved (`batch.rs`; 0: a unit over
+/// `samples_per_step`).
 #[derive(Clone)]
 struct Pending {
     u: f64,
+    halvings: u32,
     sample: TrajectorySample,
 }
 
@@ -521,7 +528,12 @@ impl<'h> TrajectoryGenerator<'h> {
     /// sample made now would have it.
     fn queue(&mut self, segment: usize, s: f64) {
         let via = self.newest_via();
-        self.queued.push(batch::Queued { segment, s, via });
+        self.queued.push(batch::Queued {
+            segment,
+            s,
+            via,
+            halvings: 0,
+        });
     }
 
     /// The newest via point of a sample made now: segment j's newest control point, j + 3, is

@@ -303,6 +303,7 @@ fn flipped_approach(at: usize) -> (Hand, Vec<usize>, Vec<Pending>) {
         .enumerate()
         .map(|(k, sample)| Pending {
             u: k as f64,
+            halvings: 0,
             sample,
         })
         .collect();
@@ -392,4 +393,71 @@ fn a_batch_of_via_points_makes_the_same_samples_as_one_at_a_time() {
         assert_eq!(one.samples.len(), all.samples.len());
         assert!(one == all, "hold {hold}: the batched samples differ");
     }
+}
+
+/// Where a joint would step past `JUMP` between two samples for a fingertip moving on (not a
+/// flip), the step is halved (`batch.rs`): on the sphere, with one sample a segment and the
+/// planner's last grasp followed by the same with one contact 40° round the sphere (2.6 cm),
+/// the approach gains samples and every step of it keeps within `JUMP`; the same made one via
+/// point at a time or in one batch.
+#[test]
+fn a_fast_joint_is_sampled_densely_enough_to_keep_its_steps_within_the_jump() {
+    let fingers = [0, 1, 2];
+    let (_, history, _) = sphere_trajectory(&fingers);
+    let (e, _) = sphere();
+    let hand = Hand::builtin();
+    let pre = preshape_hand(&hand, &e, &fingers, None, &Default::default()).unwrap();
+    // the last grasp, then finger 0's contact turned 40° round the sphere's vertical axis
+    let last = history[history.len() - 1].clone();
+    let mut moved = last.clone();
+    let turn = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 40f64.to_radians());
+    moved.contacts[0] = CENTRE + turn * (moved.contacts[0] - CENTRE);
+    moved.normals[0] = turn * moved.normals[0];
+    let vias = [last, moved];
+    let coarse = TrajectoryParams {
+        samples_per_step: 1,
+        ..TrajectoryParams::default()
+    };
+    let make = |all: bool| {
+        let mut gen = TrajectoryGenerator::new(
+            &hand,
+            &fingers,
+            &pre.joints,
+            PlannerParams::default().safety_distance,
+            coarse.clone(),
+        );
+        if all {
+            gen.push_all(&vias);
+        } else {
+            for g in &vias {
+                gen.push(g);
+            }
+        }
+        gen.finish(&vias[1])
+    };
+    let (one, all) = (make(false), make(true));
+    assert!(one == all, "the batched samples differ");
+    let approach: Vec<&TrajectorySample> = one
+        .samples
+        .iter()
+        .filter(|s| s.t <= one.closing_start)
+        .collect();
+    // without halving: the two via points' segment and the final point's two (one sample
+    // each), and the first point
+    assert!(
+        approach.len() > 4,
+        "{} samples: nothing halved",
+        approach.len()
+    );
+    let mut largest: f64 = 0.0;
+    for w in approach.windows(2) {
+        for i in 0..fingers.len() {
+            let step = (&w[1].joints[i] - &w[0].joints[i]).amax();
+            // a halved step is within the jump or shorter than the flips' test
+            if (w[1].points[i] - w[0].points[i]).norm() >= closing::FLIP_MOVE {
+                largest = largest.max(step);
+            }
+        }
+    }
+    assert!(largest <= follow::JUMP, "a joint steps {largest} rad");
 }

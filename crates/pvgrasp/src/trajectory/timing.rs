@@ -30,13 +30,15 @@ impl TrajectoryGenerator<'_> {
 
     /// Times the approach samples and the closing samples (see the module docs).
     pub(super) fn time(mut self, closing: Vec<TrajectorySample>) -> Trajectory {
-        let du = 1.0 / self.params.samples_per_step.max(1) as f64;
         // each segment's own time: Δ, or what its samples' speeds need
         let segments = self.approach.last().map_or(0, |p| p.u.floor() as usize + 1);
         let mut own = vec![self.params.step_time; segments];
+        let du = 1.0 / self.params.samples_per_step.max(1) as f64;
         for w in self.approach.windows(2) {
             let j = w[0].u.floor() as usize;
-            let need = self.time_needed(std::iter::once((&w[0].sample, &w[1].sample)), du);
+            // the step into a sample halved k times: du / 2^k
+            let step = du / f64::from(1u32 << w[1].halvings);
+            let need = self.time_needed(std::iter::once((&w[0].sample, &w[1].sample)), step);
             own[j] = own[j].max(need);
         }
         // the time per unit of parameter: a cubic B-spline whose control values are the largest
