@@ -196,7 +196,7 @@ impl TrajectoryGenerator<'_> {
         let (palms, paths) = loop {
             let (palms, paths) = self.batch_paths(&batch);
             match self.first_fast_step(&batch, &paths) {
-                Some(k) if batch[k].halvings < HALVINGS => {
+                Some(k) => {
                     let (u, via) = if k == 0 {
                         let last = self.approach.last().expect("a sample before the first");
                         (last.u, last.sample.via)
@@ -206,7 +206,7 @@ impl TrajectoryGenerator<'_> {
                     let halves = batch[k].halved(u, via);
                     batch.splice(k..=k, halves);
                 }
-                _ => break (palms, paths),
+                None => break (palms, paths),
             }
         };
         for (i, path) in paths.iter().enumerate() {
@@ -234,21 +234,27 @@ impl TrajectoryGenerator<'_> {
 
     /// The first sample of `batch` into which a finger's joint steps past `JUMP` (from the
     /// sample before, the approach's last for the first) while its touch point moves
-    /// `FLIP_MOVE` or more a whole step (`moved_a_step`).
+    /// `FLIP_MOVE` or more a whole step (`moved_a_step`), the step halved fewer than
+    /// `HALVINGS` times.
     fn first_fast_step(&self, batch: &[Queued], paths: &[FingerPath]) -> Option<usize> {
-        (0..batch.len()).find(|&k| {
-            paths.iter().enumerate().any(|(i, path)| {
-                let before = if k == 0 {
-                    self.approach
-                        .last()
-                        .map(|p| (&p.sample.joints[i], p.sample.points[i]))
-                } else {
-                    Some((&path.joints[k - 1], path.points[k - 1]))
-                };
-                before.is_some_and(|(q, point)| {
-                    (&path.joints[k] - q).amax() > JUMP
-                        && moved_a_step(path.points[k] - point, batch[k].halvings) >= FLIP_MOVE
-                })
+        (0..batch.len())
+            .find(|&k| batch[k].halvings < HALVINGS && self.steps_fast(k, paths, batch[k].halvings))
+    }
+
+    /// Whether a finger's joint steps past `JUMP` into sample `k` of `paths` while its touch
+    /// point moves `FLIP_MOVE` or more a whole step.
+    fn steps_fast(&self, k: usize, paths: &[FingerPath], halvings: u32) -> bool {
+        paths.iter().enumerate().any(|(i, path)| {
+            let before = if k == 0 {
+                self.approach
+                    .last()
+                    .map(|p| (&p.sample.joints[i], p.sample.points[i]))
+            } else {
+                Some((&path.joints[k - 1], path.points[k - 1]))
+            };
+            before.is_some_and(|(q, point)| {
+                (&path.joints[k] - q).amax() > JUMP
+                    && moved_a_step(path.points[k] - point, halvings) >= FLIP_MOVE
             })
         })
     }
