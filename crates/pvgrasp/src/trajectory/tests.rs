@@ -367,32 +367,42 @@ fn a_batch_of_via_points_makes_the_same_samples_as_one_at_a_time() {
     let hand = Hand::builtin();
     let pre = preshape_hand(&hand, &e, &fingers, None, &Default::default()).unwrap();
     let query = Arc::new(SurfaceQuery::new(&snap).unwrap());
-    let last = history.last().unwrap();
     for hold in [false, true] {
         let make = |all: bool| {
-            let mut gen = TrajectoryGenerator::new(
-                &hand,
-                &fingers,
-                &pre.joints,
-                PlannerParams::default().safety_distance,
-                TrajectoryParams::default(),
-            );
-            if hold {
-                gen.hold_on(Arc::clone(&query));
-            }
-            if all {
-                gen.push_all(&history);
-            } else {
-                for g in &history {
-                    gen.push(g);
-                }
-            }
-            gen.finish(last)
+            let held = hold.then_some(&query);
+            let params = TrajectoryParams::default();
+            generated(&hand, &fingers, &pre.joints, params, held, &history, all)
         };
         let (one, all) = (make(false), make(true));
         assert_eq!(one.samples.len(), all.samples.len());
         assert!(one == all, "hold {hold}: the batched samples differ");
     }
+}
+
+/// The trajectory through `vias` from `joints` with `params` (held on `held` if given), the
+/// via points pushed all at once (`all`) or one at a time, ending on the last.
+fn generated(
+    hand: &Hand,
+    fingers: &[usize],
+    joints: &[DVector<f64>],
+    params: TrajectoryParams,
+    held: Option<&Arc<SurfaceQuery>>,
+    vias: &[Grasp],
+    all: bool,
+) -> Trajectory {
+    let delta = PlannerParams::default().safety_distance;
+    let mut gen = TrajectoryGenerator::new(hand, fingers, joints, delta, params);
+    if let Some(q) = held {
+        gen.hold_on(Arc::clone(q));
+    }
+    if all {
+        gen.push_all(vias);
+    } else {
+        for g in vias {
+            gen.push(g);
+        }
+    }
+    gen.finish(vias.last().expect("a via point"))
 }
 
 /// Where a joint would step past `JUMP` between two samples for a fingertip moving on (not a
@@ -419,21 +429,15 @@ fn a_fast_joint_is_sampled_densely_enough_to_keep_its_steps_within_the_jump() {
         ..TrajectoryParams::default()
     };
     let make = |all: bool| {
-        let mut gen = TrajectoryGenerator::new(
+        generated(
             &hand,
             &fingers,
             &pre.joints,
-            PlannerParams::default().safety_distance,
             coarse.clone(),
-        );
-        if all {
-            gen.push_all(&vias);
-        } else {
-            for g in &vias {
-                gen.push(g);
-            }
-        }
-        gen.finish(&vias[1])
+            None,
+            &vias,
+            all,
+        )
     };
     let (one, all) = (make(false), make(true));
     assert!(one == all, "the batched samples differ");
