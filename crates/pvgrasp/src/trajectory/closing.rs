@@ -34,8 +34,9 @@ use nalgebra::DVector;
 const PENETRATION: f64 = 1e-3;
 
 /// On the approach, a joint step past [`JUMP`] is a flip where the touch point moves less than
-/// this (m) from one sample to the next (over a whole step, `batch::moved_a_step`) (on the teddy's flip, 0.5 mm for 2.4 rad); where it
-/// moves farther, the IK follows a fast target (via points far apart) and its path stays.
+/// this (m) from one sample to the next, over a whole step (`batch::moved_a_step`; on the
+/// teddy's flip, 0.5 mm for 2.4 rad); where it moves farther, the IK follows a fast target (via
+/// points far apart) and its path stays.
 pub(super) const FLIP_MOVE: f64 = 1e-3;
 
 /// The half-widths (samples each side of a flip) a bridge on the approach tries, narrowest
