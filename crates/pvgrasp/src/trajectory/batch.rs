@@ -13,7 +13,7 @@
 //! (`flush`): a sample and whether to halve the step into it depend only on the samples before
 //! it, in whichever batch they were made.
 
-use super::closing::FLIP_MOVE;
+use super::closing::{joint_step, FLIP_MOVE};
 use super::follow::{follow, JUMP};
 use super::spline::{bspline, bspline_rotation};
 use super::{Pending, TrajectoryGenerator, TrajectorySample, REACH};
@@ -68,7 +68,12 @@ const HALVINGS: u32 = 3;
 /// move over a whole step, at that speed: the flips' test (a joint jumping while the touch point
 /// hardly moves, `closing::bridge_flips`) and the halving's ask it of a step, halved or not.
 pub(super) fn moved_a_step(moved: Vec3, halvings: u32) -> f64 {
-    moved.norm() * f64::from(1u32 << halvings)
+    moved.norm() * steps_in_one(halvings)
+}
+
+/// How many steps halved `halvings` times make one whole step: 2^`halvings` (exact).
+pub(super) fn steps_in_one(halvings: u32) -> f64 {
+    f64::from(1u32 << halvings)
 }
 
 /// The batch size (samples) from which the fingers are made on threads of their own, once the
@@ -253,7 +258,7 @@ impl TrajectoryGenerator<'_> {
                 Some((&path.joints[k - 1], path.points[k - 1]))
             };
             before.is_some_and(|(q, point)| {
-                (&path.joints[k] - q).amax() > JUMP
+                joint_step(q, &path.joints[k]) > JUMP
                     && moved_a_step(path.points[k] - point, halvings) >= FLIP_MOVE
             })
         })

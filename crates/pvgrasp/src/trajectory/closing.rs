@@ -45,7 +45,7 @@ const BRIDGES: [usize; 5] = [4, 8, 12, 16, 24];
 
 /// The largest change of any joint from `a` to `b` (rad, or m for a prismatic joint), without
 /// the vector `b − a` (the approach's every sample is asked).
-fn joint_step(a: &DVector<f64>, b: &DVector<f64>) -> f64 {
+pub(super) fn joint_step(a: &DVector<f64>, b: &DVector<f64>) -> f64 {
     a.iter()
         .zip(b.iter())
         .map(|(x, y)| (y - x).abs())

@@ -1,7 +1,7 @@
 //! The trajectory's timing (see the module docs): each segment by its own joint and fingertip
 //! speeds, the time per unit of parameter a cubic B-spline of those times.
 
-use super::{spline, Trajectory, TrajectoryGenerator, TrajectorySample};
+use super::{batch, spline, Trajectory, TrajectoryGenerator, TrajectorySample};
 
 impl TrajectoryGenerator<'_> {
     /// The smallest time per unit of parameter that keeps `samples` (spaced `du` apart)
@@ -37,7 +37,7 @@ impl TrajectoryGenerator<'_> {
         for w in self.approach.windows(2) {
             let j = w[0].u.floor() as usize;
             // the step into a sample halved k times: du / 2^k
-            let step = du / f64::from(1u32 << w[1].halvings);
+            let step = du / batch::steps_in_one(w[1].halvings);
             let need = self.time_needed(std::iter::once((&w[0].sample, &w[1].sample)), step);
             own[j] = own[j].max(need);
         }
