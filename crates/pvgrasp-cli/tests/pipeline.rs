@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{corpus_list, fails, plan, pvgrasp, s, small_views, temp};
+use common::{corpus_list, fails, plan, pvgrasp, read_json, s, small_views, temp};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -392,6 +392,46 @@ fn compare_writes_table_one() {
         .unwrap()
         .contains("| 1 | Q3 |"));
     assert!(printed.contains("| near optima |"), "{printed}");
+    assert_eq!(c["timing_runs"], 1);
+    // timed twice: the same rows, the times medians of two runs
+    let twice = dir.join("twice");
+    let (code, printed, err) = pvgrasp(&[
+        "compare",
+        "builtin:box",
+        "--out",
+        s(&twice),
+        "--size",
+        "640x480",
+        "--candidates",
+        "24",
+        "--k-cm",
+        "1",
+        "--runs",
+        "2",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(printed.contains("the median of 2 runs"), "{printed}");
+    let c2 = read_json(&twice.join("compare.json"));
+    assert_eq!(c2["timing_runs"], 2);
+    let untimed = |r: &serde_json::Value| {
+        let mut r = r.clone();
+        r.as_object_mut()
+            .unwrap()
+            .retain(|k, _| !k.ends_with("_ms") || k.starts_with("d_m"));
+        r
+    };
+    let rows2 = c2["rows"].as_array().unwrap();
+    assert_eq!(rows2.len(), 3);
+    for (a, b) in rows2.iter().zip(rows) {
+        assert_eq!(untimed(a), untimed(b));
+        assert!(a["local_ms"].as_f64().unwrap() > 0.0);
+    }
+    let zero = dir.join("zero");
+    fails(
+        &["compare", "builtin:box", "--out", s(&zero), "--runs", "0"],
+        &zero,
+        "--runs",
+    );
     let missing = dir.join("none");
     fails(
         &["compare", "no-such.obj", "--out", s(&missing)],

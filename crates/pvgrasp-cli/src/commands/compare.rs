@@ -33,6 +33,11 @@ pub struct Args {
     /// Overrides `[planner.ascent] pair_ring`, which `plan` leaves at 0.
     #[arg(long, default_value_t = LOCAL_PAIR_RING)]
     pub pair_ring: usize,
+    /// Time each row's local plan and global search (and the serial reconstruction) this
+    /// many times and report the medians (the results are the same every run; one run's times
+    /// scatter on a busy machine).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub runs: u32,
     #[command(flatten)]
     pub capture: CaptureArgs,
     #[command(flatten)]
@@ -70,6 +75,15 @@ pub fn markdown(object: &str, table: &Table) -> String {
             r.d_m_near * 1e3
         ));
     }
+    let (local, global) = table.mean_times();
+    let runs = match table.timing_runs {
+        0 | 1 => "one run each".to_string(),
+        n => format!("each the median of {n} runs"),
+    };
+    out.push_str(&format!(
+        "\nMean wall times: local {local:.1} ms, global {global:.1} ms, {:.1}× ({runs}).\n",
+        global / local.max(1e-9)
+    ));
     out.push_str(&format!(
         "\nNear optima: the global search's other refined grasps within {:.0}% of its optimum; \
          their spread, the largest d_M from one of them to the optimum; the last column, d_M to \
@@ -119,6 +133,7 @@ pub fn compare_json(object: &str, table: &Table) -> serde_json::Value {
         "local_method": table.local_method,
         "rows": rows,
         "time_ms": {"parallel_local": local, "serial_global": global},
+        "timing_runs": table.timing_runs,
     })
 }
 
@@ -176,10 +191,19 @@ pub fn run(args: Args) -> Result<()> {
     let mut result = Table {
         rows: Vec::new(),
         local_method: String::new(),
+        timing_runs: args.runs as usize,
     };
     for &k in &k_cms {
-        let part = table_one(&posed, table, &hand, &opts, &[k], &global)
-            .map_err(|e| anyhow::anyhow!("{input}: {e}"))?;
+        let part = table_one(
+            &posed,
+            table,
+            &hand,
+            &opts,
+            &[k],
+            &global,
+            args.runs as usize,
+        )
+        .map_err(|e| anyhow::anyhow!("{input}: {e}"))?;
         result.rows.extend(part.rows);
         result.local_method = part.local_method;
         bar.inc(1);

@@ -51,10 +51,11 @@ pub struct TableRow {
     pub near_optima: usize,
     pub optimum_spread: f64,
     pub d_m_near: f64,
-    /// Wall times (ms): the local parallel plan (reconstruction, planning and trajectory
-    /// together), and the serial global method (the reconstruction to rest and the hand
-    /// preshape, then this measure's search, then the trajectory to its grasp: Fig. 1's serial
-    /// algorithm), with the search's and the trajectory's own parts of it.
+    /// Wall times (ms; each the median of `Table::timing_runs` runs): the local parallel plan
+    /// (reconstruction, planning and trajectory together), and the serial global method (the
+    /// reconstruction to rest and the hand preshape, then this measure's search, then the
+    /// trajectory to its grasp: Fig. 1's serial algorithm), with the search's and the
+    /// trajectory's own parts of it.
     pub local_ms: f64,
     pub global_ms: f64,
     pub global_search_ms: f64,
@@ -76,6 +77,9 @@ pub struct Table {
     pub rows: Vec<TableRow>,
     /// The local method, in words (with the ascent on, each row's plan climbs its measure).
     pub local_method: String,
+    /// How many times each wall time was measured: the rows' times are the medians
+    /// (`table_one`'s `runs`).
+    pub timing_runs: usize,
 }
 
 impl Table {
@@ -119,6 +123,34 @@ fn serial_trajectory(
     })
 }
 
+/// `work` run `runs` times (once if 0): the first run's result, and the median of the runs'
+/// wall times (ms; of an even number, the mean of the middle two). The plans and the searches
+/// are deterministic, so the runs differ in their times only; one run's time on a busy machine
+/// scatters widely (the teddy's ratio of mean times, global over local, 8.1–11.9× over 12
+/// single runs of `compare builtin:teddy` on 2 cores).
+fn timed<T>(runs: usize, mut work: impl FnMut() -> T) -> (T, f64) {
+    let mut times = Vec::with_capacity(runs.max(1));
+    let mut first = None;
+    for _ in 0..runs.max(1) {
+        let t = Instant::now();
+        let out = work();
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        first.get_or_insert(out);
+    }
+    (first.expect("one run at least"), median(&mut times))
+}
+
+/// The median of `values` (not empty): of an even number, the mean of the middle two.
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
 /// d_M (m): the largest distance from a point of `local` to the nearest point of `global`.
 pub fn largest_nearest_distance(local: &[Vec3], global: &[Vec3]) -> f64 {
     local
@@ -140,7 +172,7 @@ pub fn largest_nearest_distance(local: &[Vec3], global: &[Vec3]) -> f64 {
 /// With the planner's ascent on (`PlannerParams::ascent`), each measure's local plan climbs that
 /// measure (§V-B: "any quality index for the grasp can be used"), so a row compares the local
 /// and the global optimum of one measure; with it off (the paper), one local plan serves all
-/// three rows.
+/// three rows. Every wall time is the median of `runs` runs (`timed`; 1: one run each).
 pub fn table_one(
     views: &[(Camera, Silhouette)],
     table: Option<[f64; 4]>,
@@ -148,19 +180,22 @@ pub fn table_one(
     opts: &GraspOptions,
     k_cms: &[f64],
     global: &GlobalOptions,
+    runs: usize,
 ) -> Result<Table, GraspError> {
     // the serial method's reconstruction, to rest, and its hand preshape, timed on their own
-    let t = Instant::now();
-    let serial =
-        reconstruct(views, table, &opts.reconstruction, |_| {}).map_err(GraspError::Preshape)?;
-    std::hint::black_box(preshape_hand(
-        hand,
-        &serial.preshape.ellipsoid,
-        &opts.fingers,
-        table,
-        &opts.preshape,
-    )?);
-    let reconstruction_ms = t.elapsed().as_secs_f64() * 1e3;
+    let (serial, reconstruction_ms) = timed(runs, || -> Result<(), GraspError> {
+        let serial = reconstruct(views, table, &opts.reconstruction, |_| {})
+            .map_err(GraspError::Preshape)?;
+        std::hint::black_box(preshape_hand(
+            hand,
+            &serial.preshape.ellipsoid,
+            &opts.fingers,
+            table,
+            &opts.preshape,
+        )?);
+        Ok(())
+    });
+    serial?;
     let climbing = opts.planner.ascent.measure.is_some();
     let mut rows = Vec::new();
     for &k_cm in k_cms {
@@ -179,9 +214,8 @@ pub fn table_one(
             if climb.is_some() {
                 local_opts.planner.ascent.measure = climb;
             }
-            let t = Instant::now();
-            let plan = plan_grasp(views, table, hand, &local_opts)?;
-            plans.push((plan, t.elapsed().as_secs_f64() * 1e3));
+            let (plan, local_ms) = timed(runs, || plan_grasp(views, table, hand, &local_opts));
+            plans.push((plan?, local_ms));
         }
         // the ascent comes after the reconstruction and the hand preshape: every plan has the
         // same surface and preshape, which the global search starts from
@@ -211,20 +245,18 @@ pub fn table_one(
                 quality: opts.quality,
                 ..global.clone()
             };
-            let t = Instant::now();
-            let found = global_search(&input, &search_opts);
-            let search_ms = t.elapsed().as_secs_f64() * 1e3;
-            let t = Instant::now();
-            if let Some(g) = &found {
-                std::hint::black_box(serial_trajectory(
-                    hand,
-                    &first.hand_preshape,
-                    &surface,
-                    g,
-                    opts,
-                ));
-            }
-            let trajectory_ms = t.elapsed().as_secs_f64() * 1e3;
+            let (found, search_ms) = timed(runs, || global_search(&input, &search_opts));
+            let ((), trajectory_ms) = timed(runs, || {
+                if let Some(g) = &found {
+                    std::hint::black_box(serial_trajectory(
+                        hand,
+                        &first.hand_preshape,
+                        &surface,
+                        g,
+                        opts,
+                    ));
+                }
+            });
             let (value, contacts, near, search) = match found {
                 Some(g) => (g.value, g.contacts, g.near_optima, g.search),
                 None => (
@@ -286,5 +318,38 @@ pub fn table_one(
          for all three measures"
             .to_string()
     };
-    Ok(Table { rows, local_method })
+    Ok(Table {
+        rows,
+        local_method,
+        timing_runs: runs.max(1),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{median, timed};
+
+    /// The median of an odd number is the middle value, of an even number the mean of the
+    /// middle two, whatever the order.
+    #[test]
+    fn the_median_is_the_middle_value_or_the_mean_of_the_middle_two() {
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median(&mut [7.0]), 7.0);
+        assert_eq!(median(&mut [9.0, 1.0, 100.0, 2.0, 3.0]), 3.0);
+    }
+
+    /// `timed` runs the work as many times as asked (once for 0) and keeps the first result.
+    #[test]
+    fn timed_runs_the_work_as_often_as_asked_and_keeps_the_first_result() {
+        for (runs, want) in [(0, 1), (1, 1), (4, 4)] {
+            let mut calls = 0;
+            let (first, ms) = timed(runs, || {
+                calls += 1;
+                calls
+            });
+            assert_eq!((calls, first), (want, 1));
+            assert!(ms >= 0.0 && ms.is_finite());
+        }
+    }
 }
