@@ -10,7 +10,7 @@ mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use pvgrasp::hand::{preshape_hand, PreshapeOptions};
-use pvgrasp::planner::{Ascent, Planner, PlannerParams};
+use pvgrasp::planner::{Ascent, Planner, PlannerParams, SurfaceQuery};
 use pvgrasp::trajectory::{TrajectoryGenerator, TrajectoryParams};
 use std::hint::black_box;
 
@@ -29,6 +29,11 @@ fn benches(c: &mut Criterion) {
     let surface = rec.membrane.snapshot();
     let mut g = c.benchmark_group("planner");
     g.sample_size(20);
+    // the queries the planner waits for at rest: parry's tree, the pseudo-normals and the
+    // creases beside it
+    g.bench_function("surface queries at rest (teddy)", |b| {
+        b.iter(|| black_box(SurfaceQuery::at_rest(&surface, &PlannerParams::default())))
+    });
     g.bench_function("hand preshape (teddy, 3 fingers)", |b| {
         b.iter(|| {
             black_box(preshape_hand(

@@ -195,6 +195,11 @@ impl Grid {
         n.into_iter().map(unit_or_up).collect()
     }
 
+    /// The triangles at point `k` (indices into `triangles`), in ascending order.
+    pub fn incident(&self, k: usize) -> &[u32] {
+        &self.incident[k]
+    }
+
     /// Point `k`'s normal of [`Grid::normals`] alone, the same to the bit: its triangles'
     /// weighted normals summed in the same order.
     pub fn normal(&self, positions: &[Vec3], k: usize) -> Vec3 {

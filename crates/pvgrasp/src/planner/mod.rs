@@ -44,6 +44,7 @@
 //! the smallest largest ‖f'_i‖ is kept; `IterationCap` at `max_iterations`.
 
 mod forces;
+mod pseudo_normals;
 mod reach;
 mod surface;
 pub use reach::palm_turned_to;

@@ -2,6 +2,7 @@
 //! refinement's moves), and the standoff along a normal that keeps a point δ_f from the whole
 //! surface (the fingertips' targets).
 
+use super::pseudo_normals::PseudoNormals;
 use super::{Planner, PlannerParams};
 use crate::membrane::Snapshot;
 use crate::Vec3;
@@ -25,7 +26,9 @@ pub struct Closest {
 
 /// Closest points, interpolated normals and distances on a membrane snapshot.
 pub struct SurfaceQuery {
+    /// parry's tree of the triangles (no pseudo-normals: `pseudo`).
     mesh: TriMesh,
+    pseudo: PseudoNormals,
     snap: Snapshot,
     /// `fitting_standoff` at each grid point along its normal, for the δ_f it was asked with,
     /// once asked (the climbs from every start ask the same points, each a few distance
@@ -37,59 +40,70 @@ pub struct SurfaceQuery {
     creases: std::sync::OnceLock<Vec<f64>>,
 }
 
+/// parry's tree of the triangles of `snap` (no pseudo-normals: `PseudoNormals`); `None` when
+/// they do not make a mesh.
+fn tree(snap: &Snapshot) -> Option<TriMesh> {
+    let vertices = snap
+        .positions
+        .iter()
+        .map(|p| PVec::new(p.x, p.y, p.z))
+        .collect();
+    TriMesh::with_flags(
+        vertices,
+        snap.grid.triangles().to_vec(),
+        TriMeshFlags::empty(),
+    )
+    .ok()
+}
+
 impl SurfaceQuery {
     /// The queries on `snap`; `None` when its triangles do not make a mesh.
     pub fn new(snap: &Snapshot) -> Option<Self> {
-        Self::build(snap)
+        let mesh = tree(snap)?;
+        Some(Self::of(
+            snap,
+            mesh,
+            PseudoNormals::new(&snap.grid, &snap.positions),
+        ))
     }
 
-    /// `new`, with the creases (`crease_angles`) found on a thread of their own while parry
-    /// builds the mesh's tree and pseudo-normals (2 ms on the teddy's surface at rest, when
-    /// the parallel pipeline's other threads wait): the planner's surface at rest, which its
-    /// climbs ask.
-    pub fn with_creases(snap: &Snapshot) -> Option<Self> {
+    /// The queries the planner asks on `snap`, the surface at rest, with `params`: `new`, with
+    /// the pseudo-normals and — when the ascent climbs, which asks them all — every point's
+    /// crease (`crease_angles`) found on a thread of their own while parry builds the tree. The
+    /// parallel pipeline's other threads wait for these queries: on the teddy's surface at rest
+    /// the tree takes 1.0–1.6 ms, the creases 0.46 ms and the pseudo-normals 0.35 ms (parry's
+    /// own, with `TriMeshFlags::ORIENTED`, 0.74–0.98 ms after its tree).
+    pub fn at_rest(snap: &Snapshot, params: &PlannerParams) -> Option<Self> {
+        let climbs = params.ascent.measure.is_some();
         std::thread::scope(|scope| {
-            let creases = scope.spawn(|| crease_angles(snap));
-            let query = Self::build(snap);
-            let creases = creases
+            let beside = scope.spawn(|| {
+                (
+                    PseudoNormals::new(&snap.grid, &snap.positions),
+                    climbs.then(|| crease_angles(snap)),
+                )
+            });
+            let mesh = tree(snap);
+            let (pseudo, creases) = beside
                 .join()
                 .unwrap_or_else(|e| std::panic::resume_unwind(e));
-            query.inspect(|q| {
-                let _ = q.creases.set(creases);
-            })
+            let query = Self::of(snap, mesh?, pseudo);
+            if let Some(creases) = creases {
+                let _ = query.creases.set(creases);
+            }
+            Some(query)
         })
     }
 
-    /// The queries the planner asks on `snap`, the surface at rest, with `params`: with every
-    /// point's crease when the ascent climbs (`with_creases`), else without (`new`).
-    pub fn at_rest(snap: &Snapshot, params: &PlannerParams) -> Option<Self> {
-        if params.ascent.measure.is_some() {
-            Self::with_creases(snap)
-        } else {
-            Self::new(snap)
-        }
-    }
-
-    fn build(snap: &Snapshot) -> Option<Self> {
-        let vertices = snap
-            .positions
-            .iter()
-            .map(|p| PVec::new(p.x, p.y, p.z))
-            .collect();
-        let mesh = TriMesh::with_flags(
-            vertices,
-            snap.grid.triangles().to_vec(),
-            TriMeshFlags::ORIENTED,
-        )
-        .ok()?;
-        Some(Self {
+    fn of(snap: &Snapshot, mesh: TriMesh, pseudo: PseudoNormals) -> Self {
+        Self {
             mesh,
+            pseudo,
             snap: snap.clone(),
             at_points: (0..snap.positions.len())
                 .map(|_| std::sync::OnceLock::new())
                 .collect(),
             creases: std::sync::OnceLock::new(),
-        })
+        }
     }
 
     /// Each grid point's crease (`Snapshot::crease_angle`, rad), found once.
@@ -104,9 +118,8 @@ impl SurfaceQuery {
 
     /// The surface point closest to `p` (m).
     pub fn project(&self, p: &Vec3) -> Closest {
-        let (proj, (tri, location)) = self
-            .mesh
-            .project_local_point_and_get_location(PVec::new(p.x, p.y, p.z), false);
+        let query = PVec::new(p.x, p.y, p.z);
+        let (proj, (tri, location)) = self.mesh.project_local_point_and_get_location(query, false);
         let t = self.snap.grid.triangles()[tri as usize];
         let w = location.barycentric_coordinates().unwrap_or([1.0 / 3.0; 3]);
         let normal: Vec3 = (0..3)
@@ -122,13 +135,18 @@ impl SurfaceQuery {
                 .try_normalize(1e-12)
                 .unwrap_or(self.snap.normals()[nearest]),
             nearest,
-            inside: proj.is_inside,
+            inside: self.pseudo.inside(
+                &self.snap.grid,
+                self.mesh.vertices(),
+                (tri, &location),
+                query,
+                proj.point,
+            ),
         }
     }
 
     /// The distance from `p` to the surface (m), inside or out.
     pub fn distance(&self, p: &Vec3) -> f64 {
-        // with pseudo-normals parry gives the distance of an inside point negative
         self.mesh
             .distance_to_local_point(PVec::new(p.x, p.y, p.z), false)
             .abs()

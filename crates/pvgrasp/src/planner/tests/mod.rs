@@ -343,3 +343,86 @@ fn the_standoff_skipping_offsets_is_the_plain_search_to_the_bit() {
     }
     assert!(beyond > 100, "only {beyond} standoffs past δ_f");
 }
+
+/// The pseudo-normals made from the grid (`PseudoNormals`) are parry's (`TriMeshFlags::ORIENTED`)
+/// to the bit, and so is the inside test by them, on smooth, creased, pinched and rough
+/// surfaces, for points near the surface inside and out and on its vertices and edges.
+#[test]
+fn the_pseudo_normals_and_the_inside_test_are_parrys_to_the_bit() {
+    use parry3d_f64::math::Vector as PVec;
+    use parry3d_f64::query::PointQueryWithLocation;
+    use parry3d_f64::shape::{TriMesh, TriMeshFlags};
+    let e = ellipsoid(Vec3::new(0.0, 0.0, 0.08), Vec3::new(0.08, 0.05, 0.05));
+    let c = e.centre;
+    let pinched = move |p: &Vec3| c + (p - c) * (1.0 - 0.5 * (-((p.z - c.z) / 0.02).powi(2)).exp());
+    let mut rng = crate::rng::SplitMix64::new(11);
+    let noise: Vec<f64> = (0..20_000).map(|_| 0.8 + 0.4 * rng.next_f64()).collect();
+    let rough = {
+        let count = std::cell::Cell::new(0);
+        move |p: &Vec3| {
+            let k = count.get();
+            count.set(k + 1);
+            c + (p - c) * noise[k % noise.len()]
+        }
+    };
+    let (mut inside, mut outside) = (0, 0);
+    for snap in [
+        surface(&e, |p| *p),
+        surface(&e, onto_cylinder(c, 0.04, 0.12)),
+        surface(&e, pinched),
+        surface(&e, rough),
+    ] {
+        let vertices: Vec<PVec> = snap
+            .positions
+            .iter()
+            .map(|p| PVec::new(p.x, p.y, p.z))
+            .collect();
+        let parry = TriMesh::with_flags(
+            vertices.clone(),
+            snap.grid.triangles().to_vec(),
+            TriMeshFlags::ORIENTED,
+        )
+        .unwrap();
+        let theirs = parry.pseudo_normals().unwrap();
+        let ours = super::pseudo_normals::PseudoNormals::new(&snap.grid, &snap.positions);
+        let bits = |v: &PVec| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+        assert_eq!(ours.vertices.len(), theirs.vertices_pseudo_normal.len());
+        for (a, b) in ours.vertices.iter().zip(&theirs.vertices_pseudo_normal) {
+            assert_eq!(bits(a), bits(b));
+        }
+        for (a, b) in ours.edges.iter().zip(&theirs.edges_pseudo_normal) {
+            for (x, y) in a.iter().zip(b) {
+                assert_eq!(bits(x), bits(y));
+            }
+        }
+        // points off the surface by up to ±8 mm, and its vertices and edge midpoints themselves
+        let q = SurfaceQuery::new(&snap).unwrap();
+        let t = snap.grid.triangles();
+        let mut points: Vec<Vec3> = Vec::new();
+        for (k, (p, n)) in snap.positions.iter().zip(snap.normals()).enumerate() {
+            points.push(p + n * (0.016 * rng.next_f64() - 0.008));
+            points.push(*p);
+            let [a, b, _] = t[k % t.len()].map(|i| snap.positions[i as usize]);
+            points.push((a + b) * 0.5 + n * (2e-3 * rng.next_f64() - 1e-3));
+        }
+        for p in &points {
+            let (proj, _) =
+                parry.project_local_point_and_get_location(PVec::new(p.x, p.y, p.z), false);
+            let got = q.project(p);
+            assert_eq!(got.inside, proj.is_inside, "{p:?}");
+            assert_eq!(
+                bits(&PVec::new(got.point.x, got.point.y, got.point.z)),
+                bits(&proj.point)
+            );
+            if got.inside {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+        }
+    }
+    assert!(
+        inside > 1000 && outside > 1000,
+        "{inside} inside, {outside} outside"
+    );
+}
