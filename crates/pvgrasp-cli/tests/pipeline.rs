@@ -339,21 +339,19 @@ fn an_interrupted_plan_leaves_nothing() {
 #[test]
 fn compare_writes_table_one() {
     let dir = temp("compare");
+    // `compare builtin:box` at 640x480 with 24 candidates, into `out`; its stdout
+    let compare = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["compare", "builtin:box", "--out", s(out)];
+        args.extend(["--size", "640x480", "--candidates", "24"]);
+        args.extend(extra);
+        let (code, printed, err) = pvgrasp(&args);
+        assert_eq!(code, 0, "{err}");
+        printed
+    };
     let out = dir.join("cmp");
-    let (code, printed, err) = pvgrasp(&[
-        "compare",
-        "builtin:box",
-        "--out",
-        s(&out),
-        "--size",
-        "640x480",
-        "--candidates",
-        "24",
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let printed = compare(&out, &[]);
     assert!(printed.contains("| k_cm | measure |"), "{printed}");
-    let c: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    let c = read_json(&out.join("compare.json"));
     assert_eq!(c["object"], "box");
     assert!(c["search"].as_str().unwrap().contains("farthest-point"));
     // by default each row's local plan climbs that row's measure
@@ -395,21 +393,7 @@ fn compare_writes_table_one() {
     assert_eq!(c["timing_runs"], 1);
     // timed twice: the same rows, the times medians of two runs
     let twice = dir.join("twice");
-    let (code, printed, err) = pvgrasp(&[
-        "compare",
-        "builtin:box",
-        "--out",
-        s(&twice),
-        "--size",
-        "640x480",
-        "--candidates",
-        "24",
-        "--k-cm",
-        "1",
-        "--runs",
-        "2",
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let printed = compare(&twice, &["--k-cm", "1", "--runs", "2"]);
     assert!(printed.contains("the median of 2 runs"), "{printed}");
     let c2 = read_json(&twice.join("compare.json"));
     assert_eq!(c2["timing_runs"], 2);
