@@ -5,8 +5,8 @@
 //! Without names: every genus-0 object of ../shared/objects.
 //!
 //! Columns: object, fingers, termination, grid steps (+ refinement steps), largest angle error
-//! (°), grasp plane to c_m (mm), polygon area (cm²), IK residual (mm), fingers at their reach
-//! limit, largest ‖f'_i‖ (mN), planning time (ms).
+//! (°), grasp plane to c_m (mm), IK residual (mm), largest ‖f'_i‖ (mN), planning time (ms), and
+//! the contacts the refinement pinned (`GraspPlan::pinned`: none, or `pinned N`).
 
 mod common;
 
@@ -68,8 +68,12 @@ fn main() {
             let g = &p.grasp;
             let worst = g.largest_angle_error().to_degrees();
             let off = g.plane_to_center_of_mass();
+            let pinned = match p.pinned.len() {
+                0 => String::new(),
+                k => format!("  pinned {k}"),
+            };
             format!(
-                "{name:>12} {n} {:>10} {:>4}+{:<5} {worst:6.2}° {:6.2} mm {:6.3} mm {:7.2} mN {:7.1} ms",
+                "{name:>12} {n} {:>10} {:>4}+{:<5} {worst:6.2}° {:6.2} mm {:6.3} mm {:7.2} mN {:7.1} ms{pinned}",
                 p.termination.name(),
                 p.iterations,
                 p.refined_steps,
