@@ -11,7 +11,7 @@
 use crate::membrane::Grid;
 use crate::Vec3;
 use parry3d_f64::math::{Vector as PVec, VectorExt};
-use parry3d_f64::shape::{Triangle, TrianglePointLocation};
+use parry3d_f64::shape::{TriMesh, Triangle, TrianglePointLocation};
 
 /// Each vertex's pseudo-normal, and each triangle's edges' (edge i from its vertex i to its
 /// vertex i + 1 mod 3, as parry's `TrianglePointLocation::OnEdge(i, _)` counts them).
@@ -71,25 +71,25 @@ impl PseudoNormals {
         Self { vertices, edges }
     }
 
-    /// Whether `point` lies inside the surface, by the pseudo-normal at `location` on triangle
-    /// `triangle` of `grid` (its face's normal twice its area long on the face), `projected`
-    /// being its closest point there: as parry's `is_inside` with pseudo-normals.
+    /// Whether `point` lies inside `mesh` (the grid's triangles, these pseudo-normals'), by the
+    /// pseudo-normal at `location` on its triangle `triangle` (on the face, the face's normal
+    /// twice its area long), `projected` being its closest point there: as parry's `is_inside`
+    /// with pseudo-normals.
     pub(super) fn inside(
         &self,
-        grid: &Grid,
-        positions: &[PVec],
+        mesh: &TriMesh,
         (triangle, location): (u32, &TrianglePointLocation),
         point: PVec,
         projected: PVec,
     ) -> bool {
-        let t = grid.triangles()[triangle as usize];
         let normal = match *location {
             TrianglePointLocation::OnFace(..) | TrianglePointLocation::OnSolid => {
-                let [a, b, c] = t.map(|i| positions[i as usize]);
-                Triangle::new(a, b, c).scaled_normal()
+                mesh.triangle(triangle).scaled_normal()
             }
             TrianglePointLocation::OnEdge(i, _) => self.edges[triangle as usize][i as usize],
-            TrianglePointLocation::OnVertex(i) => self.vertices[t[i as usize] as usize],
+            TrianglePointLocation::OnVertex(i) => {
+                self.vertices[mesh.indices()[triangle as usize][i as usize] as usize]
+            }
         };
         (point - projected).dot(normal) <= 0.0
     }

@@ -135,13 +135,9 @@ impl SurfaceQuery {
                 .try_normalize(1e-12)
                 .unwrap_or(self.snap.normals()[nearest]),
             nearest,
-            inside: self.pseudo.inside(
-                &self.snap.grid,
-                self.mesh.vertices(),
-                (tri, &location),
-                query,
-                proj.point,
-            ),
+            inside: self
+                .pseudo
+                .inside(&self.mesh, (tri, &location), query, proj.point),
         }
     }
 
