@@ -33,15 +33,29 @@ pub struct Args {
     /// Overrides `[planner.ascent] pair_ring`, which `plan` leaves at 0.
     #[arg(long, default_value_t = LOCAL_PAIR_RING)]
     pub pair_ring: usize,
+    #[command(flatten)]
+    pub timing: TimingArgs,
+    #[command(flatten)]
+    pub capture: CaptureArgs,
+    #[command(flatten)]
+    pub pipeline: PipelineArgs,
+}
+
+/// How Table I's times are measured (`compare` and `demo`).
+#[derive(clap::Args, Clone, Copy)]
+pub struct TimingArgs {
     /// Time each row's local plan and global search (and the serial reconstruction) this
     /// many times and report the medians (the results are the same every run; one run's times
     /// scatter on a busy machine).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub runs: u32,
-    #[command(flatten)]
-    pub capture: CaptureArgs,
-    #[command(flatten)]
-    pub pipeline: PipelineArgs,
+}
+
+impl TimingArgs {
+    /// The runs each time is the median of.
+    pub fn runs(self) -> usize {
+        self.runs as usize
+    }
 }
 
 /// Table I as Markdown.
@@ -191,7 +205,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut result = Table {
         rows: Vec::new(),
         local_method: String::new(),
-        timing_runs: args.runs as usize,
+        timing_runs: args.timing.runs(),
     };
     for &k in &k_cms {
         let part = table_one(
@@ -201,7 +215,7 @@ pub fn run(args: Args) -> Result<()> {
             &opts,
             &[k],
             &global,
-            args.runs as usize,
+            args.timing.runs(),
         )
         .map_err(|e| anyhow::anyhow!("{input}: {e}"))?;
         result.rows.extend(part.rows);

@@ -7,7 +7,7 @@
 //! trajectory.csv (and with `--report` its report.html) under the output folder; then Table I (§VII-C) for each object, also written
 //! as its compare.json and compare.md.
 
-use super::compare::{compare_json, markdown};
+use super::compare::{compare_json, markdown, TimingArgs};
 use super::plan::{grasp_blocks, plan_views, posed, stage_times};
 use super::render::CaptureArgs;
 use super::segment::{silhouettes, write_silhouettes};
@@ -34,11 +34,8 @@ pub struct Args {
     /// Also write each case's report.html (Figs. 10 and 11, plots, quality, timings).
     #[arg(long)]
     pub report: bool,
-    /// Time each row's local plan and global search (and the serial reconstruction) this
-    /// many times and report the medians (the results are the same every run; one run's times
-    /// scatter on a busy machine).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
-    pub runs: u32,
+    #[command(flatten)]
+    pub timing: TimingArgs,
 }
 
 #[derive(Parser)]
@@ -178,7 +175,7 @@ pub fn run(args: Args) -> Result<()> {
             &local,
             &[1.0, 0.0],
             &GlobalOptions::default(),
-            args.runs as usize,
+            args.timing.runs(),
         )
         .map_err(|e| anyhow::anyhow!("{name}: the comparison: {e}"))?;
         write_json(&dir.join("compare.json"), &compare_json(name, &table))?;
