@@ -1,9 +1,12 @@
 //! Q3 (the exact 6-D hull of the cone wrenches) of grasps with 3 and 4 contacts, 8 cone edges:
-//! the target is below 1 ms per grasp. Also Q1 and Q2 (one SVD), and Q1 measured above
+//! the target is below 1 ms per grasp. The even grasp (contacts evenly round a sphere,
+//! normals radial) is symmetric, so its hull has many facets nearest the origin; uneven grasps
+//! (each contact and normal moved at random) are what a search meets. Also Q1 and Q2 (one SVD), and Q1 measured above
 //! a floor twice its value (a climb's trial refused by GᵀG's factorisation, no SVD).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use pvgrasp::quality::{cone_wrenches, epsilon, grasp_quality, Measure, QualityOptions};
+use pvgrasp::rng::SplitMix64;
 use pvgrasp::Vec3;
 
 /// `n` contacts round a 4 cm sphere, a little off the equator, normals radial.
@@ -18,6 +21,26 @@ fn grasp(n: usize) -> (Vec<Vec3>, Vec<Vec3>) {
     (p, normals)
 }
 
+/// 50 grasps of `n` contacts: the even one's contacts moved along the sphere by up to ±0.25
+/// rad, their normals turned off the radial by up to 0.3 (a random unit vector's share).
+fn uneven_grasps(n: usize) -> Vec<(Vec<Vec3>, Vec<Vec3>)> {
+    let mut rng = SplitMix64::new(5);
+    (0..50)
+        .map(|_| {
+            let (p, _) = grasp(n);
+            let p: Vec<Vec3> = p
+                .iter()
+                .map(|x| (x + rng.next_unit_vector() * 0.01).normalize() * 0.04)
+                .collect();
+            let normals = p
+                .iter()
+                .map(|x| (x.normalize() + rng.next_unit_vector() * 0.3).normalize())
+                .collect();
+            (p, normals)
+        })
+        .collect()
+}
+
 fn bench(c: &mut Criterion) {
     let opts = QualityOptions::default();
     for n in [3, 4] {
@@ -26,6 +49,20 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("q3 {n} contacts 8 edges"), |b| {
             b.iter(|| epsilon(std::hint::black_box(&w)))
         });
+        let uneven: Vec<Vec<[f64; 6]>> = uneven_grasps(n)
+            .iter()
+            .filter_map(|(p, v)| cone_wrenches(p, v, &Vec3::zeros(), 0.04, &opts).ok())
+            .collect();
+        c.bench_function(
+            &format!("q3 {n} contacts 8 edges, uneven (per grasp, of 50)"),
+            |b| {
+                let mut k = 0;
+                b.iter(|| {
+                    k = (k + 1) % uneven.len();
+                    epsilon(std::hint::black_box(&uneven[k]))
+                })
+            },
+        );
         c.bench_function(&format!("q1 q2 q3 {n} contacts"), |b| {
             b.iter(|| grasp_quality(&p, &normals, &Vec3::zeros(), 0.04, &opts).unwrap())
         });

@@ -114,8 +114,12 @@
 //! below that one (`rank_below`; measured again, against the floor, should it come first once
 //! that one is refused for the hand), and outside the hull each trial's ε only as far as shows
 //! it no higher than the current value; and about 13 ms (both) with the supports of the grasp
-//! moved to made from its hull, built whole when it was measured (`Cuts::take_whole`), instead
-//! of a hull of their own. Outside the hull (the grasp not yet in force closure) the
+//! moved to made from its hull, built whole when it was measured, instead of a hull of their
+//! own. Since each trial's ε is found without its whole hull (grown from the facet nearest the
+//! origin, `hull::least_offset_above`), the grasp moved to has a whole hull of its own again,
+//! one a move, and the climbs take 5–22% fewer instructions: `plan` of `demo`'s views with
+//! measure Q3, callgrind's count of `ascend`, the teddy's k_cm = 0 / 1 474 → 370 M and
+//! 279 → 237 M, the bottle's 392 → 371 M and 125 → 116 M (the same plans). Outside the hull (the grasp not yet in force closure) the
 //! one-contact trials are measured lazily as well, best first, each only as far as shows it
 //! below the best measured: the bottle's k_cm = 0 Q3 plan 121 → 103 ms (`plan` medians of
 //! five, alternating), the teddy's within the noise.
@@ -237,7 +241,7 @@ impl Planner<'_> {
         // the grasp's value, only where it may be above `least` (else −∞; all of it where
         // `least` is NaN): for Q3 outside the wrench hull a value is ε itself, so a hull that
         // shows ε at or below both `least` and the boundary is given up half built
-        // (`hull::convex_hull_above`), the same answers; Q1 and Q2 without the singular values
+        // (`hull::least_offset_above`), the same answers; Q1 and Q2 without the singular values
         // where GᵀG's factorisation shows them below (`Measure::frictionless_above`)
         let value_above = |p: &[Vec3], n: &[Vec3], least: f64| match measure {
             // where ε is 0 (the origin outside the wrench hull), how far outside it is; on the
@@ -333,12 +337,9 @@ impl Planner<'_> {
                     .flatten()
                     .map(|w| {
                         // the facets nearest the origin first: along them most trials that do
-                        // not improve show it soonest (`ContactSupport::bound_above`); the hull
-                        // of the trial moved to, where it was built whole (`Cuts::take_whole`)
-                        let whole = cuts.borrow_mut().take_whole(&w);
-                        let directions = whole
-                            .map_or_else(|| convex_hull(&w).ok(), Some)
-                            .map_or_else(bound_directions, |mut f| {
+                        // not improve show it soonest (`ContactSupport::bound_above`)
+                        let directions =
+                            convex_hull(&w).ok().map_or_else(bound_directions, |mut f| {
                                 f.sort_by(|a, b| a.offset.total_cmp(&b.offset));
                                 f.iter().map(|f| f.normal).collect()
                             });

@@ -7,10 +7,11 @@
 //! A grasp is known by the bits of its contacts and normals (the cone wrenches are made from
 //! them alone, about one centre of mass with one ρ and one friction model: one memo serves
 //! one set of those). An answer of `Cuts::epsilon_above` for one floor answers it for
-//! another where it can: ε itself (a hull built whole) says whether any floor is beaten; "not
+//! another where it can: ε itself says whether any floor is beaten; "not
 //! above t" says that no floor at or above t is. Otherwise the grasp is measured again. The
-//! answers are those of measuring every time, to the bit: a hull built whole has the same
-//! facets whatever the floor (`hull::convex_hull_above` only stops sooner).
+//! answers are those of measuring every time, to the bit: the least offset found is the same
+//! whatever the floor (`hull::least_offset_above` grows the hull in one order, and a floor
+//! only stops it sooner).
 
 use super::support::Cuts;
 use crate::Vec3;

@@ -308,12 +308,14 @@ pub fn signed_epsilon(wrenches: &[[f64; 6]]) -> Option<f64> {
 }
 
 /// `signed_epsilon` when it is above `floor`; `None` when it is not (or the wrenches span fewer
-/// than 6 dimensions), found for most such grasps before their hull is complete
-/// (`hull::convex_hull_above`): for a search that only wants grasps better than one it has.
+/// than 6 dimensions). Where the origin is inside the hull, the hull is built only as far as
+/// shows its least offset, or one at or below the floor (`hull::least_offset_above`): most of
+/// its facets are never made.
 pub fn epsilon_above(wrenches: &[[f64; 6]], floor: f64) -> Option<f64> {
-    match hull::convex_hull_above(wrenches, floor).ok()? {
-        hull::Above::Hull(facets) => Some(least_offset(&facets)),
-        hull::Above::Below(_) => None,
+    match hull::least_offset_above(wrenches, floor).ok()? {
+        hull::Least::Offset(epsilon) => Some(epsilon),
+        hull::Least::Hull(facets) => Some(least_offset(&facets)),
+        hull::Least::Below(_) => None,
     }
 }
 

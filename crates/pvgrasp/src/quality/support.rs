@@ -2,8 +2,6 @@
 //! or two contacts of a grasp at a time (the local ascent), the bound of each trial costs only
 //! the moved contacts' wrenches against the directions, the others' maxima being kept.
 
-use super::hull::Facet;
-
 /// The dot product of two wrenches, summed in the order `support_bound` sums it (so that both
 /// give the same bits).
 pub(super) fn dot6(u: &[f64; 6], x: &[f64; 6]) -> f64 {
@@ -104,14 +102,9 @@ const CUT_MARGIN: f64 = 1e-9;
 /// facet's support bounds ε from above as any direction's does. The same answers as
 /// `epsilon_above`: on the teddy's Q3 climbs from ten starts, 1,007 of the 1,328 hulls that
 /// only showed a trial no better were refused so (each climb keeping its own; 321 normals in all).
-///
-/// The hulls it builds whole are kept too, with their wrenches, until `take_whole`: a
-/// search that moves to a grasp it measured has that grasp's hull already (the ascent's
-/// supports of the grasp it moves to, `ContactSupport`).
 #[derive(Clone, Debug, Default)]
 pub struct Cuts {
     normals: Vec<[f64; 6]>,
-    whole: Vec<(Vec<[f64; 6]>, Vec<Facet<6>>)>,
 }
 
 impl Cuts {
@@ -122,34 +115,14 @@ impl Cuts {
         if self.normals.iter().rev().any(cut) {
             return None;
         }
-        match super::hull::convex_hull_above(wrenches, floor).ok()? {
-            super::hull::Above::Hull(facets) => {
-                let epsilon = super::least_offset(&facets);
-                self.whole.push((wrenches.to_vec(), facets));
-                Some(epsilon)
-            }
-            super::hull::Above::Below(facet) => {
+        match super::hull::least_offset_above(wrenches, floor).ok()? {
+            super::hull::Least::Offset(epsilon) => Some(epsilon),
+            super::hull::Least::Hull(facets) => Some(super::least_offset(&facets)),
+            super::hull::Least::Below(facet) => {
                 self.normals.push(facet.normal);
                 None
             }
         }
-    }
-
-    /// The facets of the hull of `wrenches` if it is one of those built whole since the last
-    /// call (the same facets, in the same order, as `hull::convex_hull`'s), the others
-    /// forgotten.
-    pub fn take_whole(&mut self, wrenches: &[[f64; 6]]) -> Option<Vec<Facet<6>>> {
-        let same = |w: &[[f64; 6]]| {
-            w.len() == wrenches.len()
-                && w.iter()
-                    .flatten()
-                    .zip(wrenches.iter().flatten())
-                    .all(|(a, b)| a.to_bits() == b.to_bits())
-        };
-        let at = self.whole.iter().position(|(w, _)| same(w));
-        let facets = at.map(|at| self.whole.swap_remove(at).1);
-        self.whole.clear();
-        facets
     }
 
     /// How many normals are kept.
@@ -165,7 +138,6 @@ impl Cuts {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::quality::hull::convex_hull;
     use crate::quality::{
         bound_directions, cone_wrenches, epsilon_above, support_bound, QualityOptions,
     };
@@ -221,8 +193,7 @@ mod tests {
 
     /// A grasp of 4 contacts on a sphere with one contact moved about, against floors round
     /// its ε: the cuts answer as `epsilon_above` does, each time, and refuse some trials
-    /// without a hull (fewer normals kept than trials refused); the hulls they build whole
-    /// they keep until asked for, and give the facets `convex_hull` gives.
+    /// without a hull (fewer normals kept than trials refused).
     #[test]
     fn cuts_answer_as_epsilon_above() {
         let mut rng = SplitMix64::new(3);
@@ -240,8 +211,7 @@ mod tests {
         let w = cone_wrenches(&at_base, &at_base, &c, 0.05, &opts).unwrap();
         let eps = epsilon_above(&w, f64::NEG_INFINITY).unwrap();
         assert!(eps > 0.05, "{eps}");
-        let at_wrenches = w.clone();
-        let (mut refused, mut kept) = (0, 0);
+        let mut refused = 0;
         for _ in 0..300 {
             let mut p = base.clone();
             let i = (rng.next_u64() % 4) as usize;
@@ -252,15 +222,7 @@ mod tests {
             let expected = epsilon_above(&w, floor);
             assert_eq!(cuts.epsilon_above(&w, floor), expected);
             refused += usize::from(expected.is_none());
-            // a hull built whole is kept (the same facets as a hull of its own), once
-            if expected.is_some() && rng.next_f64() < 0.3 {
-                assert_eq!(cuts.take_whole(&w), convex_hull(&w).ok());
-                assert_eq!(cuts.take_whole(&w), None);
-                kept += 1;
-            }
         }
-        assert!(kept > 5, "{kept} whole hulls taken");
-        assert_eq!(cuts.take_whole(&at_wrenches), None, "never measured");
         assert!(refused > 50, "{refused} refused");
         assert!(
             !cuts.is_empty() && cuts.len() * 2 < refused,

@@ -1,5 +1,6 @@
-//! Tests of the hull: closed, every point inside, every facet through its vertices, the
-//! floor's early exit, and the turned facets against the solved ones.
+//! Tests of the hull: closed, every point inside, every facet through its vertices, the least
+//! offset grown from the facet nearest the origin (and a floor's early exit), and the turned
+//! facets against the solved ones.
 
 use super::*;
 use crate::rng::SplitMix64;
@@ -146,35 +147,65 @@ fn a_turn_that_cancels_or_misses_a_vertex_falls_back_to_the_null_vector() {
     }
 }
 
-/// Given a floor, the hull is the same when its least offset is above it, and `None` when
-/// it is not.
+/// Given a floor, the least offset grown to from the facet nearest the origin is the whole
+/// hull's least offset (to 1e-12 of the points' scale) when that is above the floor and above
+/// 0; the whole hull when the origin is outside it; and when the least offset is at or below
+/// the floor, a facet of the whole hull at or below it. Clouds round the origin and clouds off
+/// it (the origin outside their hull).
 #[test]
-fn a_hull_with_a_floor_is_the_whole_hull_above_it_and_none_below() {
+fn the_least_offset_above_a_floor_is_the_whole_hulls() {
     let mut rng = SplitMix64::new(11);
-    let mut given_up = 0;
-    for _ in 0..40 {
+    let (mut given_up, mut grown, mut whole_hulls) = (0, 0, 0);
+    for cloud in 0..60 {
+        let shift = if cloud % 3 == 2 { 1.5 } else { 0.9 };
         let points: Vec<[f64; 6]> = (0..24)
-            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - 0.9))
+            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - shift))
             .collect();
         let whole = convex_hull(&points).unwrap();
         let least = whole.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
         for floor in [least - 1e-3, least + 1e-9, least + 0.1, f64::NEG_INFINITY] {
-            match convex_hull_above(&points, floor).unwrap() {
-                Above::Hull(facets) => {
-                    assert!(least > floor, "least offset {least}, floor {floor}");
-                    assert_eq!(facets, whole);
+            match least_offset_above(&points, floor).unwrap() {
+                Least::Offset(offset) => {
+                    assert!(least > 0.0 && least > floor, "least {least}, floor {floor}");
+                    assert!((offset - least).abs() <= 1e-12, "{offset} against {least}");
+                    grown += 1;
                 }
-                Above::Below(facet) => {
-                    assert!(least <= floor, "least offset {least}, floor {floor}");
-                    // a facet of the whole hull, at or below the floor
+                Least::Hull(facets) => {
+                    assert!(
+                        least <= 0.0 && least > floor,
+                        "least {least}, floor {floor}"
+                    );
+                    let mut got = facets.iter().map(|f| f.vertices).collect::<Vec<_>>();
+                    let mut want = whole.iter().map(|f| f.vertices).collect::<Vec<_>>();
+                    for v in got.iter_mut().chain(want.iter_mut()) {
+                        v.sort_unstable();
+                    }
+                    got.sort_unstable();
+                    want.sort_unstable();
+                    assert_eq!(got, want);
+                    whole_hulls += 1;
+                }
+                Least::Below(facet) => {
+                    assert!(least <= floor, "least {least}, floor {floor}");
+                    // a facet of the whole hull (its hyperplane), at or below the floor
                     assert!(facet.offset <= floor);
-                    assert!(whole.iter().any(|f| f.normal == facet.normal));
+                    assert!(whole.iter().any(|f| {
+                        (f.offset - facet.offset).abs() < 1e-12
+                            && f.normal
+                                .iter()
+                                .zip(&facet.normal)
+                                .all(|(a, b)| (a - b).abs() < 1e-9)
+                    }));
                     given_up += 1;
                 }
             }
         }
     }
-    assert_eq!(given_up, 80);
+    assert_eq!(given_up, 120);
+    assert!(
+        grown > 40 && whole_hulls > 20,
+        "{grown} grown, {whole_hulls} whole"
+    );
 }
 
 #[test]
@@ -206,8 +237,8 @@ fn a_hull_after_others_on_one_thread_is_the_hull_built_afresh() {
     };
     convex_hull(&large).unwrap();
     assert!(matches!(
-        convex_hull_above(&large, f64::INFINITY).unwrap(),
-        Above::Below(_)
+        least_offset_above(&large, f64::INFINITY).unwrap(),
+        Least::Below(_)
     ));
     assert_eq!(convex_hull(&small).unwrap(), fresh);
 }
