@@ -1,10 +1,12 @@
 //! Q3 (the exact 6-D hull of the cone wrenches) of grasps with 3 and 4 contacts, 8 cone edges:
 //! the target is below 1 ms per grasp. The even grasp (contacts evenly round a sphere,
 //! normals radial) is symmetric, so its hull has many facets nearest the origin; uneven grasps
-//! (each contact and normal moved at random) are what a search meets. Also Q1 and Q2 (one SVD), and Q1 measured above
+//! (each contact and normal moved at random) are what a search meets; their whole hulls (all
+//! the facets, `hull::convex_hull`) against ε alone (`hull::least_offset_above`). Also Q1 and Q2 (one SVD), and Q1 measured above
 //! a floor twice its value (a climb's trial refused by GᵀG's factorisation, no SVD).
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use pvgrasp::quality::hull::convex_hull;
 use pvgrasp::quality::{cone_wrenches, epsilon, grasp_quality, Measure, QualityOptions};
 use pvgrasp::rng::SplitMix64;
 use pvgrasp::Vec3;
@@ -60,6 +62,16 @@ fn bench(c: &mut Criterion) {
                 b.iter(|| {
                     k = (k + 1) % uneven.len();
                     epsilon(std::hint::black_box(&uneven[k]))
+                })
+            },
+        );
+        c.bench_function(
+            &format!("whole hull {n} contacts 8 edges, uneven (per grasp, of 50)"),
+            |b| {
+                let mut k = 0;
+                b.iter(|| {
+                    k = (k + 1) % uneven.len();
+                    convex_hull(std::hint::black_box(&uneven[k]))
                 })
             },
         );

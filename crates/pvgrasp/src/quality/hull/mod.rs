@@ -9,7 +9,8 @@
 //!
 //! For ε alone (the least facet offset, `quality::epsilon_above`) the hull is grown from the
 //! facet nearest the origin and stopped once that facet is known to be the hull's
-//! (`least.rs`): 3.9× faster than the whole hull on uneven grasps of 3 contacts, 5.2× on 4.
+//! (`least.rs`): 3.2× faster than the whole hull on uneven grasps of 3 contacts, 5.1× on 4
+//! (`cargo bench --bench quality -- uneven`).
 //!
 //! Written by hand: the `qhull` crate needs libclang to build (see the set-up promise), and the
 //! few tens of points of a wrench space in 6-D are small work.
