@@ -114,15 +114,21 @@
 //! below that one (`rank_below`; measured again, against the floor, should it come first once
 //! that one is refused for the hand), and outside the hull each trial's ε only as far as shows
 //! it no higher than the current value; and about 13 ms (both) with the supports of the grasp
-//! moved to made from its hull, built whole when it was measured, instead of a hull of their
-//! own. Since each trial's ε is found without its whole hull (grown from the facet nearest the
-//! origin, `hull::least_offset_above`), the grasp moved to has a whole hull of its own again,
-//! one a move, and the climbs take 5–22% fewer instructions: `plan` of `demo`'s views with
-//! measure Q3, callgrind's count of `ascend`, the teddy's k_cm = 0 / 1 474 → 370 M and
-//! 279 → 237 M, the bottle's 392 → 371 M and 125 → 116 M (the same plans). Outside the hull (the grasp not yet in force closure) the
-//! one-contact trials are measured lazily as well, best first, each only as far as shows it
-//! below the best measured: the bottle's k_cm = 0 Q3 plan 121 → 103 ms (`plan` medians of
-//! five, alternating), the teddy's within the noise.
+//! moved to made from its hull, built whole when it was measured, instead of a hull of their own.
+//! Since each trial's ε is found without its whole hull (grown from the facet nearest the origin,
+//! `hull::least_offset_above`), the climbs take 5–22% fewer instructions, the grasp moved to given
+//! a whole hull of its own (`plan` of `demo`'s views with measure Q3, callgrind's count of
+//! `ascend`: the teddy's k_cm = 0 / 1 474 → 370 M and 279 → 237 M, the bottle's 392 → 371 M and
+//! 125 → 116 M, the same plans); with the supports over only the facets grown until its ε is known
+//! (`hull::nearest_facets`: fewer directions, each bound cheaper), the teddy's 256 M and 154 M,
+//! the bottle's 258 M and 70 M. The bounds differ, so where pair moves keep the `pair_candidates`
+//! best by bound other pairs may be kept: of the 30 rows of Table I (the teddy, the bottle, the
+//! duck, the bunny, the cylinder) one changed, the duck's k_cm = 0 Q3, 0.1634 → 0.1639 (d_M
+//! 22.6 → 32.2 mm), and of the twelve `demo`-config plans one took another way to the same grasp
+//! (the teddy's k_cm = 1 Q3). Outside the hull (the grasp not yet in force closure) the
+//! one-contact trials are measured lazily as well, best first, each only as far as shows it below
+//! the best measured: the bottle's k_cm = 0 Q3 plan 121 → 103 ms (`plan` medians of five,
+//! alternating), the teddy's within the noise.
 //!
 //! One thread: the parallel pipeline's planner runs beside the membrane on rayon's pool, and a
 //! parallel iterator here could take up the membrane's blocking task and wait on itself.
@@ -133,7 +139,7 @@ use super::trail::Climb;
 use super::{fingertip_clears_table, keeps_order, Grasp, Planner};
 use crate::hand::fingers_collide;
 use crate::membrane::Snapshot;
-use crate::quality::hull::convex_hull;
+use crate::quality::hull::nearest_facets;
 use crate::quality::{
     bound_directions, cone_wrenches, epsilon_above, ContactSupport, Cuts, EpsilonMemo, Measure,
     QualityOptions,
@@ -337,12 +343,15 @@ impl Planner<'_> {
                     .flatten()
                     .map(|w| {
                         // the facets nearest the origin first: along them most trials that do
-                        // not improve show it soonest (`ContactSupport::bound_above`)
+                        // not improve show it soonest (`ContactSupport::bound_above`); only the
+                        // facets grown until ε is known (`hull::nearest_facets`)
                         let directions =
-                            convex_hull(&w).ok().map_or_else(bound_directions, |mut f| {
-                                f.sort_by(|a, b| a.offset.total_cmp(&b.offset));
-                                f.iter().map(|f| f.normal).collect()
-                            });
+                            nearest_facets(&w)
+                                .ok()
+                                .map_or_else(bound_directions, |mut f| {
+                                    f.sort_by(|a, b| a.offset.total_cmp(&b.offset));
+                                    f.iter().map(|f| f.normal).collect()
+                                });
                         ContactSupport::new(&w, ascent.quality.cone_edges, directions)
                     });
                 support_of = Some(moves);

@@ -82,6 +82,33 @@ pub fn least_offset_above<const D: usize>(
     })
 }
 
+/// The facets of the hull of `points` grown from the facet nearest the origin until its least
+/// offset is known: every facet of the whole hull at that offset, and the others nearest the
+/// origin as far as they were grown (the whole hull where the origin is not inside it).
+pub fn nearest_facets<const D: usize>(points: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
+    with_buffers(|buffers: &mut Buffers<D>| {
+        let Buffers {
+            facets,
+            scratch,
+            nearest,
+        } = buffers;
+        scratch.visible_mark.clear();
+        nearest.clear();
+        let found = match grow_nearest(points, f64::NEG_INFINITY, facets, scratch, nearest) {
+            Ok(Least::Hull(hull)) => Ok(hull),
+            // (never `Below`: no offset is at or below −∞)
+            Ok(_) => Ok(facets
+                .iter()
+                .filter(|w| w.alive)
+                .map(|w| w.facet.clone())
+                .collect()),
+            Err(e) => Err(e),
+        };
+        facets.clear();
+        found
+    })
+}
+
 /// `least_offset_above` on `facets` (empty), `scratch` and the queue `nearest` (empty).
 fn grow_nearest<const D: usize>(
     points: &[[f64; D]],

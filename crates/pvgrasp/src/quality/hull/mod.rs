@@ -512,7 +512,7 @@ fn add_point<const D: usize>(
 }
 
 mod least;
-pub use least::{least_offset_above, Least};
+pub use least::{least_offset_above, nearest_facets, Least};
 
 #[cfg(test)]
 mod tests;

@@ -208,6 +208,32 @@ fn the_least_offset_above_a_floor_is_the_whole_hulls() {
     );
 }
 
+/// The facets grown until the least offset is known hold it (to 1e-12), are fewer than the
+/// whole hull's where the origin is inside (24 points in 6-D round it), and are the whole hull
+/// where it is not.
+#[test]
+fn the_nearest_facets_hold_the_least_offset() {
+    let mut rng = SplitMix64::new(29);
+    let (mut fewer, mut inside) = (0, 0);
+    for cloud in 0..30 {
+        let shift = if cloud % 3 == 2 { 1.5 } else { 0.9 };
+        let points: Vec<[f64; 6]> = (0..24)
+            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - shift))
+            .collect();
+        let whole = convex_hull(&points).unwrap();
+        let nearest = nearest_facets(&points).unwrap();
+        let least = |f: &[Facet<6>]| f.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
+        assert!((least(&nearest) - least(&whole)).abs() <= 1e-12);
+        if least(&whole) > 0.0 {
+            inside += 1;
+            fewer += usize::from(nearest.len() < whole.len());
+        } else {
+            assert_eq!(nearest.len(), whole.len());
+        }
+    }
+    assert!(inside > 10 && fewer == inside, "{fewer} of {inside} fewer");
+}
+
 #[test]
 fn flat_or_bad_points_are_told_apart() {
     let flat: Vec<[f64; 3]> = (0..10).map(|k| [k as f64, (k * k) as f64, 0.0]).collect();
