@@ -55,26 +55,25 @@ fn bench(c: &mut Criterion) {
             .iter()
             .filter_map(|(p, v)| cone_wrenches(p, v, &Vec3::zeros(), 0.04, &opts).ok())
             .collect();
-        c.bench_function(
-            &format!("q3 {n} contacts 8 edges, uneven (per grasp, of 50)"),
-            |b| {
-                let mut k = 0;
-                b.iter(|| {
-                    k = (k + 1) % uneven.len();
-                    epsilon(std::hint::black_box(&uneven[k]))
-                })
-            },
-        );
-        c.bench_function(
-            &format!("whole hull {n} contacts 8 edges, uneven (per grasp, of 50)"),
-            |b| {
-                let mut k = 0;
-                b.iter(|| {
-                    k = (k + 1) % uneven.len();
-                    convex_hull(std::hint::black_box(&uneven[k]))
-                })
-            },
-        );
+        // one grasp an iteration, each in turn
+        let mut in_turn = |name: &str, measure: &dyn Fn(&[[f64; 6]])| {
+            c.bench_function(
+                &format!("{name} {n} contacts 8 edges, uneven (per grasp, of 50)"),
+                |b| {
+                    let mut k = 0;
+                    b.iter(|| {
+                        k = (k + 1) % uneven.len();
+                        measure(std::hint::black_box(&uneven[k]))
+                    })
+                },
+            );
+        };
+        in_turn("q3", &|w| {
+            std::hint::black_box(epsilon(w));
+        });
+        in_turn("whole hull", &|w| {
+            std::hint::black_box(convex_hull(w).ok());
+        });
         c.bench_function(&format!("q1 q2 q3 {n} contacts"), |b| {
             b.iter(|| grasp_quality(&p, &normals, &Vec3::zeros(), 0.04, &opts).unwrap())
         });

@@ -10,9 +10,7 @@
 //! first, so the hull stops long before it is whole: of a Q3 hull's points in 6-D (8 cone
 //! edges a contact) most are vertices of it, and most of its facets lie far from the origin.
 
-use super::{
-    add_point, begin, farthest, height, with_buffers, Buffers, Facet, HullError, Scratch, Working,
-};
+use super::{add_point, begin, farthest, height, on_buffers, Facet, HullError, Scratch, Working};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -67,45 +65,23 @@ pub fn least_offset_above<const D: usize>(
     points: &[[f64; D]],
     floor: f64,
 ) -> Result<Least<D>, HullError> {
-    with_buffers(|buffers: &mut Buffers<D>| {
-        let Buffers {
-            facets,
-            scratch,
-            nearest,
-        } = buffers;
-        // (the marks of a hull's dead facets are left, and would mark the next hull's)
-        scratch.visible_mark.clear();
-        nearest.clear();
-        let found = grow_nearest(points, floor, facets, scratch, nearest);
-        facets.clear();
-        found
-    })
+    on_buffers(|facets, scratch, nearest| grow_nearest(points, floor, facets, scratch, nearest))
 }
 
 /// The facets of the hull of `points` grown from the facet nearest the origin until its least
 /// offset is known: every facet of the whole hull at that offset, and the others nearest the
 /// origin as far as they were grown (the whole hull where the origin is not inside it).
 pub fn nearest_facets<const D: usize>(points: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
-    with_buffers(|buffers: &mut Buffers<D>| {
-        let Buffers {
-            facets,
-            scratch,
-            nearest,
-        } = buffers;
-        scratch.visible_mark.clear();
-        nearest.clear();
-        let found = match grow_nearest(points, f64::NEG_INFINITY, facets, scratch, nearest) {
-            Ok(Least::Hull(hull)) => Ok(hull),
+    on_buffers(|facets, scratch, nearest| {
+        match grow_nearest(points, f64::NEG_INFINITY, facets, scratch, nearest)? {
+            Least::Hull(hull) => Ok(hull),
             // (never `Below`: no offset is at or below −∞)
-            Ok(_) => Ok(facets
+            _ => Ok(facets
                 .iter()
                 .filter(|w| w.alive)
                 .map(|w| w.facet.clone())
                 .collect()),
-            Err(e) => Err(e),
-        };
-        facets.clear();
-        found
+        }
     })
 }
 

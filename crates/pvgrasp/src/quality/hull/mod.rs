@@ -53,15 +53,30 @@ struct Working<const D: usize> {
 
 /// The facets of the convex hull of `points` (see the module docs).
 pub fn convex_hull<const D: usize>(points: &[[f64; D]]) -> Result<Vec<Facet<D>>, HullError> {
+    on_buffers(|facets, scratch, _| build(points, facets, scratch))
+}
+
+/// `work` on this thread's buffers (`with_buffers`), emptied for a new hull: its facets (empty),
+/// the scratch of `add_point` and the queue of `least_offset_above` (empty).
+fn on_buffers<const D: usize, R>(
+    work: impl FnOnce(
+        &mut Vec<Working<D>>,
+        &mut Scratch<D>,
+        &mut std::collections::BinaryHeap<least::Nearest>,
+    ) -> R,
+) -> R {
     with_buffers(|buffers: &mut Buffers<D>| {
         let Buffers {
-            facets, scratch, ..
+            facets,
+            scratch,
+            nearest,
         } = buffers;
         // (the marks of a hull's dead facets are left, and would mark the next hull's)
         scratch.visible_mark.clear();
-        let found = build(points, facets, scratch);
+        nearest.clear();
+        let result = work(facets, scratch, nearest);
         facets.clear();
-        found
+        result
     })
 }
 

@@ -147,6 +147,15 @@ fn a_turn_that_cancels_or_misses_a_vertex_falls_back_to_the_null_vector() {
     }
 }
 
+/// 24 random points in 6-D, round the origin (its hull about it), but every third cloud
+/// (`cloud` % 3 = 2) off it, so that the origin is mostly outside its hull.
+fn cloud_round_or_off(rng: &mut SplitMix64, cloud: usize) -> Vec<[f64; 6]> {
+    let shift = if cloud % 3 == 2 { 1.5 } else { 0.9 };
+    (0..24)
+        .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - shift))
+        .collect()
+}
+
 /// Given a floor, the least offset grown to from the facet nearest the origin is the whole
 /// hull's least offset (to 1e-12 of the points' scale) when that is above the floor and above
 /// 0; the whole hull when the origin is outside it; and when the least offset is at or below
@@ -157,10 +166,7 @@ fn the_least_offset_above_a_floor_is_the_whole_hulls() {
     let mut rng = SplitMix64::new(11);
     let (mut given_up, mut grown, mut whole_hulls) = (0, 0, 0);
     for cloud in 0..60 {
-        let shift = if cloud % 3 == 2 { 1.5 } else { 0.9 };
-        let points: Vec<[f64; 6]> = (0..24)
-            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - shift))
-            .collect();
+        let points = cloud_round_or_off(&mut rng, cloud);
         let whole = convex_hull(&points).unwrap();
         let least = whole.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
         for floor in [least - 1e-3, least + 1e-9, least + 0.1, f64::NEG_INFINITY] {
@@ -216,10 +222,7 @@ fn the_nearest_facets_hold_the_least_offset() {
     let mut rng = SplitMix64::new(29);
     let (mut fewer, mut inside) = (0, 0);
     for cloud in 0..30 {
-        let shift = if cloud % 3 == 2 { 1.5 } else { 0.9 };
-        let points: Vec<[f64; 6]> = (0..24)
-            .map(|_| std::array::from_fn(|_| rng.next_f64() * 2.0 - shift))
-            .collect();
+        let points = cloud_round_or_off(&mut rng, cloud);
         let whole = convex_hull(&points).unwrap();
         let nearest = nearest_facets(&points).unwrap();
         let least = |f: &[Facet<6>]| f.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min);
