@@ -417,7 +417,7 @@ fn assign<const D: usize>(
 #[derive(Default)]
 struct Scratch<const D: usize> {
     /// Per facet, whether the point being added sees it (set once and left: a visible facet
-    /// dies; cleared for each hull, `convex_hull_above`).
+    /// dies; cleared for each hull, `on_buffers`).
     visible_mark: Vec<bool>,
     visible: Vec<usize>,
     horizon: Vec<(usize, usize)>,
