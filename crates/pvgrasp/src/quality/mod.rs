@@ -312,19 +312,7 @@ pub fn signed_epsilon(wrenches: &[[f64; 6]]) -> Option<f64> {
 /// shows its least offset, or one at or below the floor (`hull::least_offset_above`): most of
 /// its facets are never made.
 pub fn epsilon_above(wrenches: &[[f64; 6]], floor: f64) -> Option<f64> {
-    match hull::least_offset_above(wrenches, floor).ok()? {
-        hull::Least::Offset(epsilon) => Some(epsilon),
-        hull::Least::Hull(facets) => Some(least_offset(&facets)),
-        hull::Least::Below(_) => None,
-    }
-}
-
-/// The least offset of `facets` (∞ for none).
-fn least_offset(facets: &[hull::Facet<6>]) -> f64 {
-    facets
-        .iter()
-        .map(|f| f.offset)
-        .fold(f64::INFINITY, f64::min)
+    hull::least_offset_above(wrenches, floor).ok()?.offset()
 }
 
 /// Q1, Q2 and Q3 of the grasp with contacts at `positions` (m) and outward normals `normals`,

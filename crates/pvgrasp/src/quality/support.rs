@@ -115,14 +115,11 @@ impl Cuts {
         if self.normals.iter().rev().any(cut) {
             return None;
         }
-        match super::hull::least_offset_above(wrenches, floor).ok()? {
-            super::hull::Least::Offset(epsilon) => Some(epsilon),
-            super::hull::Least::Hull(facets) => Some(super::least_offset(&facets)),
-            super::hull::Least::Below(facet) => {
-                self.normals.push(facet.normal);
-                None
-            }
+        let found = super::hull::least_offset_above(wrenches, floor).ok()?;
+        if let super::hull::Least::Below(facet) = &found {
+            self.normals.push(facet.normal);
         }
+        found.offset()
     }
 
     /// How many normals are kept.

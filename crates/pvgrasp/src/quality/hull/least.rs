@@ -10,7 +10,9 @@
 //! first, so the hull stops long before it is whole: of a Q3 hull's points in 6-D (8 cone
 //! edges a contact) most are vertices of it, and most of its facets lie far from the origin.
 
-use super::{add_point, begin, farthest, height, on_buffers, Facet, HullError, Scratch, Working};
+use super::{
+    add_point, begin, farthest, height, live_facets, on_buffers, Facet, HullError, Scratch, Working,
+};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -25,6 +27,23 @@ pub enum Least<const D: usize> {
     /// (the least offset is at most 0), which the growth from the facet nearest it does not
     /// show sooner.
     Hull(Vec<Facet<D>>),
+}
+
+impl<const D: usize> Least<D> {
+    /// The least offset when it is above the floor (`Offset`, or the whole `Hull`'s least),
+    /// `None` when a facet at or below it was found (`Below`).
+    pub fn offset(&self) -> Option<f64> {
+        match self {
+            Least::Offset(offset) => Some(*offset),
+            Least::Hull(facets) => Some(
+                facets
+                    .iter()
+                    .map(|f| f.offset)
+                    .fold(f64::INFINITY, f64::min),
+            ),
+            Least::Below(_) => None,
+        }
+    }
 }
 
 /// A facet in the queue, nearest the origin first (of equal offsets the older facet).
@@ -76,11 +95,7 @@ pub fn nearest_facets<const D: usize>(points: &[[f64; D]]) -> Result<Vec<Facet<D
         match grow_nearest(points, f64::NEG_INFINITY, facets, scratch, nearest)? {
             Least::Hull(hull) => Ok(hull),
             // (never `Below`: no offset is at or below −∞)
-            _ => Ok(facets
-                .iter()
-                .filter(|w| w.alive)
-                .map(|w| w.facet.clone())
-                .collect()),
+            _ => Ok(live_facets(facets)),
         }
     })
 }
@@ -150,11 +165,5 @@ fn grow_nearest<const D: usize>(
         }
         queue(facets, first_new, nearest);
     }
-    Ok(Least::Hull(
-        facets
-            .drain(..)
-            .filter(|w| w.alive)
-            .map(|w| w.facet)
-            .collect(),
-    ))
+    Ok(Least::Hull(live_facets(facets)))
 }

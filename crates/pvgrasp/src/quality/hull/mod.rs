@@ -167,11 +167,16 @@ fn build<const D: usize>(
         }
         pending.extend(first_new..facets.len());
     }
-    Ok(facets
+    Ok(live_facets(facets))
+}
+
+/// The facets of the hull built in `facets` (the live ones), taken out of it.
+fn live_facets<const D: usize>(facets: &mut Vec<Working<D>>) -> Vec<Facet<D>> {
+    facets
         .drain(..)
         .filter(|w| w.alive)
         .map(|w| w.facet)
-        .collect())
+        .collect()
 }
 
 /// The signed distance of `p` above facet `f`'s hyperplane.
