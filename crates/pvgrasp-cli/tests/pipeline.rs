@@ -378,6 +378,22 @@ fn compare_writes_table_one() {
         assert!((0.0..=d_m).contains(&near), "{near} against {d_m}");
         let spread = r["optimum_spread_mm"].as_f64().unwrap();
         assert!(spread >= 0.0 && (r["near_optima"].as_u64().unwrap() > 0 || spread == 0.0));
+        // the local climb from the global optimum ends where it started or lower: the search
+        // takes the moves the climb would (its hand fitted from the grasp refined)
+        let climb = &r["optimum_climb"];
+        let global = r["global"].as_f64().unwrap();
+        let (moves, value) = (
+            climb["moves"].as_u64().unwrap(),
+            climb["value"].as_f64().unwrap(),
+        );
+        assert!(climb["held"].is_boolean());
+        assert!(
+            value <= global * (1.0 + 1e-9),
+            "the climb from the optimum: {value} > {global}"
+        );
+        if moves == 0 {
+            assert!((value - global).abs() <= 1e-9 * global && climb["d_m_mm"] == 0.0);
+        }
         // the serial method: the reconstruction, the search, then the trajectory to its grasp
         let part = |k: &str| r[k].as_f64().unwrap();
         assert!(part("global_search_ms") > 0.0 && part("global_trajectory_ms") > 0.0);
@@ -390,6 +406,7 @@ fn compare_writes_table_one() {
         .unwrap()
         .contains("| 1 | Q3 |"));
     assert!(printed.contains("| near optima |"), "{printed}");
+    assert!(printed.contains("| climb from the optimum |"), "{printed}");
     assert_eq!(c["timing_runs"], 1);
     // timed twice: the same rows, the times medians of two runs
     let twice = dir.join("twice");

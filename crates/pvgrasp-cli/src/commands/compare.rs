@@ -64,8 +64,8 @@ pub fn markdown(object: &str, table: &Table) -> String {
         "Table I for {object}: local (parallel) vs global (serial) grasps\n\n\
          Local: {}.\n\n\
          | k_cm | measure | local | global | local/global | d_M (mm) | local (ms) | global (ms) \
-         | near optima | their spread (mm) | d_M to the nearest (mm) |\n\
-         |---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+         | near optima | their spread (mm) | d_M to the nearest (mm) | climb from the optimum |\n\
+         |---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
         table.local_method
     );
     for r in &table.rows {
@@ -75,8 +75,13 @@ pub fn markdown(object: &str, table: &Table) -> String {
         } else {
             "-".into()
         };
+        let climb = match &r.optimum_climb {
+            None => "-".to_string(),
+            Some(c) if c.moves == 0 => "stays".into(),
+            Some(c) => format!("{} moves: {:.4}, {:.1} mm", c.moves, c.value, c.d_m * 1e3),
+        };
         out.push_str(&format!(
-            "| {} | {} | {:.4} | {:.4} | {ratio} | {:.1} | {:.0} | {:.0} | {} | {:.1} | {:.1} |\n",
+            "| {} | {} | {:.4} | {:.4} | {ratio} | {:.1} | {:.0} | {:.0} | {} | {:.1} | {:.1} | {climb} |\n",
             r.k_cm,
             r.measure.name().to_uppercase(),
             r.local,
@@ -101,7 +106,10 @@ pub fn markdown(object: &str, table: &Table) -> String {
     out.push_str(&format!(
         "\nNear optima: the global search's other refined grasps within {:.0}% of its optimum; \
          their spread, the largest d_M from one of them to the optimum; the last column, d_M to \
-         the optimum or the nearest of them.\n",
+         the optimum or the nearest of them. Climb from the optimum: the local climb of the \
+         row's measure started at the global optimum, with the hand the search fitted there \
+         (\"stays\": no move, the optimum is one of the local climb's too, and where d_M is large \
+         the local plan's climbs started in another basin).\n",
         100.0 * NEAR_OPTIMUM
     ));
     if table.rows.iter().any(|r| !r.local_within_limits) {
@@ -138,6 +146,10 @@ pub fn compare_json(object: &str, table: &Table) -> serde_json::Value {
                 "local_within_limits": r.local_within_limits,
                 "global_contacts": xyz(&r.global_contacts),
                 "search": r.search,
+                "optimum_climb": r.optimum_climb.as_ref().map(|c| json!({
+                    "held": c.held, "moves": c.moves, "value": c.value,
+                    "d_m_mm": c.d_m * 1e3,
+                })),
             })
         })
         .collect();

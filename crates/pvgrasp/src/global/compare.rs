@@ -10,13 +10,29 @@
 //! within 0–17 mm at k_cm = 0 (97–100%) but took 26, 52 and 640 ms for Q1, Q2 and Q3, as long
 //! as the whole local plan or longer, and at k_cm = 1 reached 77–93% (few of its subsets keep
 //! the plane through c_m).
+//!
+//! Each row also climbs the local ascent of its measure from the global optimum, with the hand
+//! the search fitted there (`OptimumClimb`, `Planner::climb_from`): where it makes no move, the
+//! optimum is an optimum of the local climb too, and a large d_M is the local climbs' start in
+//! another basin. When the search fitted every grasp's hand from the hand preshape, 10 of the 30
+//! rows' climbs moved (the teddy, the bottle, the duck, the bunny, the cylinder), 8 of them
+//! above the search's optimum by 0.3–4.1% (the teddy's k_cm = 1 Q1 0.6641 → 0.6764, the
+//! bottle's k_cm = 1 Q2 0.1081 → 0.1125, the bunny's k_cm = 0 Q1 1.1652 → 1.1876): the
+//! preshape's joints reach some grasps next to the optimum only into a local minimum of the IK,
+//! where the climb's IK, from the grasp before, reaches them. Since the refinement fits each
+//! trial's hand from the grasp it refines (`FitFrom::at`, the preshape's where that fails), no
+//! climb from an optimum ends above it (3 rows move, to grasps lower in the measure and less
+//! creased). The optima rose on 15 rows, most on the bottle's k_cm = 1 Q1 and Q2 (0.2155 →
+//! 0.2658, 0.1081 → 0.1525, where the local grasp reaches 81% and 70% of them), and fell on
+//! one, the bottle's k_cm = 0 Q2 (0.6112 → 0.6071: with more trials fitting, the refinement
+//! climbed another way).
 
 use super::{global_search, GlobalOptions, GlobalResult, Measure, SearchInput};
 use crate::camera::Camera;
 use crate::grasp::{plan_grasp, GraspError, GraspOptions, Mode};
 use crate::hand::{preshape_hand, Hand, HandPreshape};
 use crate::membrane::Snapshot;
-use crate::planner::SurfaceQuery;
+use crate::planner::{Planner, PlannerParams, SurfaceQuery};
 use crate::reconstruction::reconstruct;
 use crate::silhouette::Silhouette;
 use crate::trajectory::{Pose, Trajectory};
@@ -69,6 +85,64 @@ pub struct TableRow {
     /// farther, and then may end above the global optimum.
     pub local_within_limits: bool,
     pub search: String,
+    /// The local climb of this row's measure started at the global optimum, with the hand the
+    /// search fitted there (`Planner::climb_from`; `None` with the ascent off or no optimum).
+    pub optimum_climb: Option<OptimumClimb>,
+}
+
+/// Where the local climb from the global optimum ended: no move means the optimum is an
+/// optimum of the local climb too (its moves, limits and hand), so that where d_M is large the
+/// local plan's climbs started in another basin.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct OptimumClimb {
+    /// Whether the planner's hand held the optimum (every finger within `reach_tolerance`).
+    pub held: bool,
+    pub moves: usize,
+    /// The row's measure where the climb ended, and d_M from there to the optimum (m).
+    pub value: f64,
+    pub d_m: f64,
+}
+
+/// The local climb of `params.ascent.measure` from the global optimum `found` on the search's
+/// surface at rest (`at_rest`, its queries), with `hand` and its `preshape`; the measure where
+/// it ended taken with `quality`.
+fn climb_from_optimum(
+    input: &SearchInput,
+    at_rest: Arc<SurfaceQuery>,
+    params: PlannerParams,
+    found: &GlobalResult,
+    quality: &crate::quality::QualityOptions,
+) -> Option<OptimumClimb> {
+    let measure = params.ascent.measure?;
+    let planner = Planner::on_surface_at_rest(
+        input.hand,
+        input.preshape,
+        input.surface,
+        at_rest,
+        input.table,
+        params,
+    );
+    let end = planner.climb_from(
+        input.surface,
+        &found.points,
+        &found.hand.palm,
+        &found.hand.joints,
+    );
+    let value = measure
+        .evaluate(
+            &end.contacts,
+            &end.normals,
+            &input.center_of_mass,
+            input.max_radius,
+            quality,
+        )
+        .unwrap_or(0.0);
+    Some(OptimumClimb {
+        held: end.held,
+        moves: end.moves,
+        value,
+        d_m: largest_nearest_distance(&end.contacts, &found.contacts),
+    })
 }
 
 /// The whole table.
@@ -229,6 +303,11 @@ pub fn table_one(
             &first.hand_preshape,
             table,
         );
+        // the queries on the surface at rest for the climbs from the optima (one per k_cm)
+        let at_rest = climbing
+            .then(|| SurfaceQuery::at_rest(&surface, &local_opts.planner_params()))
+            .flatten()
+            .map(Arc::new);
         for (m, measure) in Measure::ALL.into_iter().enumerate() {
             let (plan, local_ms) = &plans[if climbing { m } else { 0 }];
             let quality = plan.quality(&opts.quality).ok();
@@ -256,6 +335,11 @@ pub fn table_one(
                         opts,
                     ));
                 }
+            });
+            let optimum_climb = found.as_ref().zip(at_rest.as_ref()).and_then(|(g, q)| {
+                let mut params = local_opts.planner_params();
+                params.ascent.measure = Some(measure);
+                climb_from_optimum(&input, q.clone(), params, g, &opts.quality)
             });
             let (value, contacts, near, search) = match found {
                 Some(g) => (g.value, g.contacts, g.near_optima, g.search),
@@ -291,6 +375,7 @@ pub fn table_one(
                     .plane_constraints_hold(&plan.grasp.contacts, &search_opts),
                 global_contacts: contacts,
                 search,
+                optimum_climb,
             });
         }
     }

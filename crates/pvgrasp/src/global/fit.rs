@@ -33,11 +33,56 @@ pub fn hand_fits(
     safety_distance: f64,
     reach_tolerance: f64,
 ) -> Option<HandFit> {
+    let preshape_centroid = preshape.contacts.iter().sum::<Vec3>() / preshape.contacts.len() as f64;
+    let from = FitFrom {
+        offset: preshape.palm.translation.vector - preshape_centroid,
+        joints: &preshape.joints,
+    };
+    hand_fits_from(
+        hand,
+        preshape,
+        contacts,
+        normals,
+        (safety_distance, reach_tolerance),
+        &from,
+    )
+}
+
+/// Where a hand fit starts: the palm's offset from the contacts' centroid (m) and the joints
+/// (rad, one vector per finger of the hand) its IK starts from.
+pub struct FitFrom<'a> {
+    pub offset: Vec3,
+    pub joints: &'a [DVector<f64>],
+}
+
+impl<'a> FitFrom<'a> {
+    /// The start at the hand `fit` of the grasp with contacts `contacts` (m): a grasp next to
+    /// it fitted from there, as the local climb's IK starts from the grasp before (the hand
+    /// preshape's joints reach some grasps next to the search's optimum only from a local
+    /// minimum of the IK, where the climb from the optimum reached them).
+    pub fn at(fit: &'a HandFit, contacts: &[Vec3]) -> Self {
+        let centroid = contacts.iter().sum::<Vec3>() / contacts.len().max(1) as f64;
+        Self {
+            offset: fit.palm.translation.vector - centroid,
+            joints: &fit.joints,
+        }
+    }
+}
+
+/// [`hand_fits`] from `from` (the palm's offset and the joints), with (δ_f, `reach_tolerance`)
+/// = `limits` (m).
+pub fn hand_fits_from(
+    hand: &Hand,
+    preshape: &HandPreshape,
+    contacts: &[Vec3],
+    normals: &[Vec3],
+    (safety_distance, reach_tolerance): (f64, f64),
+    from: &FitFrom,
+) -> Option<HandFit> {
     let fingers = &preshape.fingers;
     let approach = preshape.approach;
     let centroid = contacts.iter().sum::<Vec3>() / contacts.len() as f64;
-    let preshape_centroid = preshape.contacts.iter().sum::<Vec3>() / preshape.contacts.len() as f64;
-    let offset = preshape.palm.translation.vector - preshape_centroid;
+    let offset = from.offset;
     let mut rotation = preshape.palm.rotation;
     for _ in 0..2 {
         rotation = palm_turned_to(hand, fingers, &rotation, &approach, contacts);
@@ -55,7 +100,7 @@ pub fn hand_fits(
     };
     let start = centroid + offset;
     let mut at = start;
-    let mut joints = preshape.joints.clone();
+    let mut joints = from.joints.to_vec();
     let mut best: Option<(f64, Vec3, Vec<DVector<f64>>)> = None;
     for _ in 0..4 {
         let palm = Isometry3::from_parts(Translation3::from(at), rotation);

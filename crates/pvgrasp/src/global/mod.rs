@@ -40,7 +40,7 @@ mod sampling;
 use refine::{best_and_near, refine, seeds, SEED_SEPARATION};
 use sampling::{farthest_points, subsets};
 
-pub use fit::{hand_fits, HandFit};
+pub use fit::{hand_fits, hand_fits_from, FitFrom, HandFit};
 
 use crate::hand::{fingertips_apart, Hand, HandPreshape};
 use crate::membrane::Snapshot;
@@ -328,7 +328,7 @@ impl SearchInput<'_> {
 
     /// The grasp at `points` (fingers' order) if the hand fits it: measured.
     fn score(&self, points: &[usize], opts: &GlobalOptions) -> Option<Scored> {
-        let hand = self.hand_at(points, opts)?;
+        let hand = self.hand_at(points, opts, None)?;
         Some(Scored {
             points: points.to_vec(),
             value: self.value(points, opts)?,
@@ -337,20 +337,25 @@ impl SearchInput<'_> {
     }
 
     /// The hand at the grasp at `points` (fingers' order), if it fits: the fingertip spheres
-    /// apart at the contacts, then [`hand_fits`].
-    fn hand_at(&self, points: &[usize], opts: &GlobalOptions) -> Option<HandFit> {
+    /// apart at the contacts, then [`hand_fits`] (from the hand preshape), or with `near` (a
+    /// grasp next to it) first from `near`'s hand, as the local climb's IK starts from the grasp
+    /// before (`FitFrom::at`; from the preshape where that fails).
+    fn hand_at(
+        &self,
+        points: &[usize],
+        opts: &GlobalOptions,
+        near: Option<&Scored>,
+    ) -> Option<HandFit> {
         let (p, n) = self.contacts(points);
         if !fingertips_apart(&p, &n, self.hand.fingertip_radius) {
             return None;
         }
-        hand_fits(
-            self.hand,
-            self.preshape,
-            &p,
-            &n,
-            opts.safety_distance,
-            opts.reach_tolerance,
-        )
+        let limits = (opts.safety_distance, opts.reach_tolerance);
+        near.and_then(|g| {
+            let from = FitFrom::at(&g.hand, &self.contacts(&g.points).0);
+            hand_fits_from(self.hand, self.preshape, &p, &n, limits, &from)
+        })
+        .or_else(|| hand_fits(self.hand, self.preshape, &p, &n, limits.0, limits.1))
     }
 }
 

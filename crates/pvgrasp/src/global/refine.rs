@@ -83,7 +83,9 @@ pub(super) fn seeds(input: &SearchInput, met: Vec<Scored>) -> Vec<Scored> {
 /// and the grasp stays feasible (the order and the c_m constraint kept) — when no move one ring
 /// out improves it, two contacts at once within one ring (up to `refine_pair_ring`), then the
 /// points two rings out, and so on up to `refine_rings` (as the local ascent climbs); at most
-/// 500 moves.
+/// 500 moves. Each trial's hand is fitted from the grasp refined (`FitFrom::at`), as the local
+/// climb's IK starts from the grasp before: from the hand preshape, fits missed grasps next to
+/// the optimum that the climb from it took (see `compare`).
 pub(super) fn refine(
     input: &SearchInput,
     opts: &GlobalOptions,
@@ -186,7 +188,7 @@ pub(super) fn best_fitting(
                     Measure::Q1 | Measure::Q2 => *bound,
                 };
                 (value >= floor).then_some(())?;
-                let hand = input.hand_at(p, opts)?;
+                let hand = input.hand_at(p, opts, Some(best))?;
                 Some(Scored {
                     points: p.clone(),
                     value,

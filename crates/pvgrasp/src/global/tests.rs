@@ -94,7 +94,20 @@ fn branch_and_bound_finds_the_best_subset_and_beats_random_grasps() {
     // the plane is through c_m
     let (p, n) = (found.contacts.clone(), found.normals.clone());
     assert!(fingertips_apart(&p, &n, hand.fingertip_radius));
-    assert!(hand_fits(&hand, &pre, &p, &n, 0.02, 1e-3).is_some());
+    // (its hand: fitted from the grasp it was refined from, which a fit from the preshape may
+    // not find): every fingertip centre δ_f + radius off its contact, no two fingers colliding
+    let fit = &found.hand;
+    for (i, &f) in pre.fingers.iter().enumerate() {
+        let target = p[i] + n[i] * (0.02 + hand.fingertip_radius);
+        let reached = hand.fingertip_in_world(&fit.palm, f, &fit.joints[f]);
+        assert!(
+            (reached - target).norm() <= 1e-3,
+            "finger {f} off by {}",
+            (reached - target).norm()
+        );
+    }
+    let configs: Vec<_> = pre.fingers.iter().map(|&f| (f, &fit.joints[f])).collect();
+    assert!(crate::hand::fingers_collide(&hand, &configs).is_none());
     let plane = GraspPlane::fit(&p, &Vec3::z());
     assert!((c - plane.centroid).dot(&plane.normal).abs() <= 2e-3);
     assert!(found.search.contains("farthest-point"));
@@ -183,9 +196,16 @@ fn refinement_takes_the_best_fitting_move_and_pairs_never_end_lower() {
         for pairs in [false, true] {
             let trials = refinement_trials(&input, &opts, &start.points, 1, pairs);
             assert!(!trials.is_empty(), "{measure:?}: no trials");
+            // (the hand of each fitted from the grasp refined, as the refinement fits it)
             let brute = trials
                 .iter()
-                .filter_map(|p| input.score(p, &opts))
+                .filter_map(|p| {
+                    Some(Scored {
+                        points: p.clone(),
+                        value: input.value(p, &opts)?,
+                        hand: input.hand_at(p, &opts, Some(&start))?,
+                    })
+                })
                 .filter(|s| s.value > start.value)
                 .max_by(|a, b| {
                     a.value

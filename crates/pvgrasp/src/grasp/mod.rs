@@ -97,7 +97,7 @@ impl GraspOptions {
     }
 
     /// The planner's parameters, the ascent measuring Q3 with `quality`'s friction model.
-    fn planner_params(&self) -> PlannerParams {
+    pub(crate) fn planner_params(&self) -> PlannerParams {
         let mut params = self.planner.clone();
         params.ascent.quality = self.quality;
         params

@@ -52,6 +52,8 @@ pub use surface::{Closest, SurfaceQuery};
 mod refine;
 pub use refine::Pin;
 mod ascent;
+mod climb_from;
+pub use climb_from::ClimbFrom;
 mod evaluate;
 mod limits;
 mod moves;

@@ -401,3 +401,78 @@ fn rank_below_is_the_top_of_the_rank_under() {
         assert_eq!(rank_below(v), None, "{v}");
     }
 }
+
+/// The grasp a plan's climbs ended on is a fixed point of the climb (`Planner::climb_from`,
+/// Table I's check of the global optimum): climbed from again with the hand the plan left
+/// there, on a planner of its own on the surface at rest, the hand holds it and no move is
+/// made (at its grid points); and a climb from a grasp one ring off it ends no lower than that grasp.
+#[test]
+fn a_climb_from_where_the_climbs_ended_makes_no_move() {
+    use crate::quality::Measure;
+    let (e, snap) = bumpy_egg();
+    let hand = Hand::builtin();
+    let mut moved_up = 0;
+    for (fingers, gains) in three_and_four_fingers() {
+        for measure in [Measure::Q1, Measure::Q3] {
+            let ascent = Ascent {
+                max_ring: 3,
+                ..climbing(Some(measure))
+            };
+            let (pre, params, table) =
+                climbing_setup(&hand, &e, &fingers, gains.clone(), true, ascent);
+            let mut planner = Planner::new(&hand, &pre, &snap, table, params.clone());
+            while planner.step(&snap, true).is_none() {}
+            let end = planner.final_grasp().unwrap().clone();
+            let at_rest = planner.surface_at_rest().unwrap();
+            let fresh = Planner::on_surface_at_rest(&hand, &pre, &snap, at_rest, table, params);
+            let again = fresh.climb_from(&snap, &end.points, &end.palm, &end.joints);
+            let value = |c: &[Vec3], n: &[Vec3]| {
+                measure
+                    .evaluate(
+                        c,
+                        n,
+                        &end.center_of_mass,
+                        rho_of(&snap, &end),
+                        &Default::default(),
+                    )
+                    .unwrap()
+            };
+            eprintln!(
+                "{} fingers, k_cm = {}, {measure:?}: {:.5}, from there {} moves",
+                fingers.len(),
+                gains.k_cm,
+                value(&end.contacts, &end.normals),
+                again.moves
+            );
+            assert!(again.held, "the hand let go of the plan's own grasp");
+            // (at its grid points: a contact the refinement left off the grid, and no move
+            // took there, is climbed from the grid point nearest it)
+            assert_eq!((again.moves, &again.points), (0, &end.points));
+            // one contact a ring off: the climb back ends no lower than where it started
+            let ring = snap.grid.ring(end.points[0]);
+            let Some(&k) = ring.iter().find(|k| !end.points.contains(k)) else {
+                continue;
+            };
+            let mut off = end.points.clone();
+            off[0] = k;
+            let from = fresh.climb_from(&snap, &off, &end.palm, &end.joints);
+            let (c, n): (Vec<Vec3>, Vec<Vec3>) = off
+                .iter()
+                .map(|&p| (snap.positions[p], snap.normal(p)))
+                .unzip();
+            if from.moves > 0 {
+                assert!(value(&from.contacts, &from.normals) >= value(&c, &n) - 1e-12);
+                moved_up += 1;
+            }
+        }
+    }
+    assert!(moved_up > 0, "no climb from a grasp a ring off moved");
+}
+
+/// ρ of `g` on `snap`: the surface's largest distance from its c_m (m).
+fn rho_of(snap: &Snapshot, g: &Grasp) -> f64 {
+    snap.positions
+        .iter()
+        .map(|p| (p - g.center_of_mass).norm())
+        .fold(0.0, f64::max)
+}

@@ -63,19 +63,19 @@ fn perturbed_preshape(
     pre
 }
 
-/// As [`plan_with`], with the ascent `ascent`; also returns its moves and the starts it climbed
-/// from, and the planner's history.
-fn plan_climbing(
-    snap: &Snapshot,
+/// `plan_climbing`'s hand preshape (perturbed on `e`), parameters and table: with
+/// `hand_limits` the hand's barriers, a 1 mm reach and the table at z = 0, else the quality
+/// forces alone.
+fn climbing_setup(
+    hand: &Hand,
     e: &Ellipsoid,
     fingers: &[usize],
     gains: Gains,
     hand_limits: bool,
     ascent: Ascent,
-) -> (Grasp, Termination, (usize, usize), Vec<Grasp>) {
+) -> (HandPreshape, PlannerParams, Option<[f64; 4]>) {
     let table = hand_limits.then_some([0.0, 0.0, 1.0, 0.0]);
-    let hand = Hand::builtin();
-    let pre = perturbed_preshape(&hand, e, fingers, table);
+    let pre = perturbed_preshape(hand, e, fingers, table);
     // the quality forces alone: the hand's barriers and reach (its joint limits, reached by the
     // fingertips 7 cm out on these surfaces) would tilt the truths being tested
     let off = BarrierGains {
@@ -97,6 +97,21 @@ fn plan_climbing(
         ascent,
         ..PlannerParams::default()
     };
+    (pre, params, table)
+}
+
+/// As [`plan_with`], with the ascent `ascent`; also returns its moves and the starts it climbed
+/// from, and the planner's history.
+fn plan_climbing(
+    snap: &Snapshot,
+    e: &Ellipsoid,
+    fingers: &[usize],
+    gains: Gains,
+    hand_limits: bool,
+    ascent: Ascent,
+) -> (Grasp, Termination, (usize, usize), Vec<Grasp>) {
+    let hand = Hand::builtin();
+    let (pre, params, table) = climbing_setup(&hand, e, fingers, gains, hand_limits, ascent);
     let mut p = Planner::new(&hand, &pre, snap, table, params);
     let end = loop {
         if let Some(t) = p.step(snap, true) {
