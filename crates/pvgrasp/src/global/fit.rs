@@ -43,7 +43,8 @@ pub fn hand_fits(
         preshape,
         contacts,
         normals,
-        (safety_distance, reach_tolerance),
+        safety_distance,
+        reach_tolerance,
         &from,
     )
 }
@@ -69,14 +70,15 @@ impl<'a> FitFrom<'a> {
     }
 }
 
-/// [`hand_fits`] from `from` (the palm's offset and the joints), with (δ_f, `reach_tolerance`)
-/// = `limits` (m).
+/// [`hand_fits`] from `from`: the palm first at `from`'s offset from the contacts' centroid,
+/// the IK from its joints.
 pub fn hand_fits_from(
     hand: &Hand,
     preshape: &HandPreshape,
     contacts: &[Vec3],
     normals: &[Vec3],
-    (safety_distance, reach_tolerance): (f64, f64),
+    safety_distance: f64,
+    reach_tolerance: f64,
     from: &FitFrom,
 ) -> Option<HandFit> {
     let fingers = &preshape.fingers;

@@ -350,12 +350,12 @@ impl SearchInput<'_> {
         if !fingertips_apart(&p, &n, self.hand.fingertip_radius) {
             return None;
         }
-        let limits = (opts.safety_distance, opts.reach_tolerance);
+        let (delta, tolerance) = (opts.safety_distance, opts.reach_tolerance);
         near.and_then(|g| {
             let from = FitFrom::at(&g.hand, &self.contacts(&g.points).0);
-            hand_fits_from(self.hand, self.preshape, &p, &n, limits, &from)
+            hand_fits_from(self.hand, self.preshape, &p, &n, delta, tolerance, &from)
         })
-        .or_else(|| hand_fits(self.hand, self.preshape, &p, &n, limits.0, limits.1))
+        .or_else(|| hand_fits(self.hand, self.preshape, &p, &n, delta, tolerance))
     }
 }
 
