@@ -25,7 +25,12 @@
 //! creased). The optima rose on 15 rows, most on the bottle's k_cm = 1 Q1 and Q2 (0.2155 →
 //! 0.2658, 0.1081 → 0.1525, where the local grasp reaches 81% and 70% of them), and fell on
 //! one, the bottle's k_cm = 0 Q2 (0.6112 → 0.6071: with more trials fitting, the refinement
-//! climbed another way).
+//! climbed another way). The same check showed the planner's hand not holding the optimum on
+//! three of the bunny's rows (IK residuals of 1.3–2.4 mm): the search held each fingertip δ_f
+//! off its contact, where at a crease the planner (and the serial trajectory) holds it at the
+//! standoff that clears the faces beside it (30.6 mm there against δ_f = 20 mm); the search's
+//! hand fit now takes the planner's standoffs (`SearchInput::standoffs`), and the planner's
+//! hand holds every optimum of the 30 rows, whose values did not change.
 
 use super::{global_search, GlobalOptions, GlobalResult, Measure, SearchInput};
 use crate::camera::Camera;

@@ -18,8 +18,11 @@ pub struct HandFit {
 }
 
 /// The hand placed for contacts `contacts` (m) with outward normals `normals` (the preshape's
-/// fingers, in order): the fingertip centres δ_f + fingertip radius off the contacts
-/// (`safety_distance` = δ_f, m). The palm keeps the preshape's orientation, turned about the
+/// fingers, in order): the fingertip centres `standoffs` (m, each contact's) + fingertip radius
+/// off the contacts — δ_f where the surface is smooth, more at a crease, as the local planner
+/// and the trajectories hold them (`SurfaceQuery::standoff`; at δ_f everywhere, the search's
+/// optima on three of the bunny's rows put a fingertip 10.6 mm nearer a crease than the
+/// planner's hand, or the serial trajectory, would hold it). The palm keeps the preshape's orientation, turned about the
 /// approach axis by the circular mean of the angles from each finger's base to its contact
 /// (twice, as the planner converges to it), at the preshape's offset from the contacts'
 /// centroid, moved up to three times (at most 3 cm in all) against the fingers' mean shortfall.
@@ -30,7 +33,7 @@ pub fn hand_fits(
     preshape: &HandPreshape,
     contacts: &[Vec3],
     normals: &[Vec3],
-    safety_distance: f64,
+    standoffs: &[f64],
     reach_tolerance: f64,
 ) -> Option<HandFit> {
     let preshape_centroid = preshape.contacts.iter().sum::<Vec3>() / preshape.contacts.len() as f64;
@@ -43,7 +46,7 @@ pub fn hand_fits(
         preshape,
         contacts,
         normals,
-        safety_distance,
+        standoffs,
         reach_tolerance,
         &from,
     )
@@ -77,7 +80,7 @@ pub fn hand_fits_from(
     preshape: &HandPreshape,
     contacts: &[Vec3],
     normals: &[Vec3],
-    safety_distance: f64,
+    standoffs: &[f64],
     reach_tolerance: f64,
     from: &FitFrom,
 ) -> Option<HandFit> {
@@ -92,7 +95,8 @@ pub fn hand_fits_from(
     let targets: Vec<Vec3> = contacts
         .iter()
         .zip(normals)
-        .map(|(p, n)| p + n * (safety_distance + hand.fingertip_radius))
+        .zip(standoffs)
+        .map(|((p, n), t)| p + n * (t + hand.fingertip_radius))
         .collect();
     let ik = IkOptions {
         tolerance: 1e-4,

@@ -13,7 +13,8 @@
 //!    themselves; for Q3 the support function of the cone wrenches' hull, min over 62 fixed
 //!    directions u of max_j u · w_j, which is never below ε); walked in that order, each
 //!    checked for the hand (the fingertip spheres apart at the contacts,
-//!    `hand::fingertips_apart`, then [`hand_fits`]) and measured exactly, until the next bound
+//!    `hand::fingertips_apart`, then [`hand_fits`] with the fingertips at the planner's
+//!    standoffs) and measured exactly, until the next bound
 //!    is no better than the 8th best found — the optimum over the subsets.
 //! 4. `random_grasps` random feasible grasps over all the grid points (so the result is never
 //!    worse than the best of them), then the 32 best grasps met, and the 32 best of those each
@@ -44,7 +45,7 @@ pub use fit::{hand_fits, hand_fits_from, FitFrom, HandFit};
 
 use crate::hand::{fingertips_apart, Hand, HandPreshape};
 use crate::membrane::Snapshot;
-use crate::planner::{angle_about, fingertip_clears_table, Ascent, GraspPlane};
+use crate::planner::{angle_about, fingertip_clears_table, Ascent, GraspPlane, SurfaceQuery};
 pub use crate::quality::Measure;
 use crate::quality::{
     bound_directions, cone_wrenches, epsilon_above, epsilon_of_signed, grasp_quality,
@@ -150,6 +151,8 @@ pub struct SearchInput<'a> {
     pub table: Option<[f64; 4]>,
     /// The normal of the preshape's grasp plane (from the preshape, once).
     preshape_normal: Vec3,
+    /// The queries on the final surface: the fingertips' standoffs (`SearchInput::standoffs`).
+    query: Option<SurfaceQuery>,
 }
 
 impl<'a> SearchInput<'a> {
@@ -172,7 +175,22 @@ impl<'a> SearchInput<'a> {
             preshape,
             table,
             preshape_normal,
+            query: SurfaceQuery::new(surface),
         }
+    }
+
+    /// The fingertips' standoffs (m) at grid points `points` for δ_f = `delta`: `delta` where
+    /// the surface is smooth, more at a crease (`SurfaceQuery::standoff_at`, as the local
+    /// planner holds them).
+    fn standoffs(&self, points: &[usize], delta: f64) -> Vec<f64> {
+        points
+            .iter()
+            .map(|&k| {
+                self.query
+                    .as_ref()
+                    .map_or(delta, |q| q.standoff_at(k, delta))
+            })
+            .collect()
     }
 }
 
@@ -350,12 +368,21 @@ impl SearchInput<'_> {
         if !fingertips_apart(&p, &n, self.hand.fingertip_radius) {
             return None;
         }
-        let (delta, tolerance) = (opts.safety_distance, opts.reach_tolerance);
+        let standoffs = self.standoffs(points, opts.safety_distance);
+        let tolerance = opts.reach_tolerance;
         near.and_then(|g| {
             let from = FitFrom::at(&g.hand, &self.contacts(&g.points).0);
-            hand_fits_from(self.hand, self.preshape, &p, &n, delta, tolerance, &from)
+            hand_fits_from(
+                self.hand,
+                self.preshape,
+                &p,
+                &n,
+                &standoffs,
+                tolerance,
+                &from,
+            )
         })
-        .or_else(|| hand_fits(self.hand, self.preshape, &p, &n, delta, tolerance))
+        .or_else(|| hand_fits(self.hand, self.preshape, &p, &n, &standoffs, tolerance))
     }
 }
 

@@ -95,10 +95,16 @@ fn branch_and_bound_finds_the_best_subset_and_beats_random_grasps() {
     let (p, n) = (found.contacts.clone(), found.normals.clone());
     assert!(fingertips_apart(&p, &n, hand.fingertip_radius));
     // (its hand: fitted from the grasp it was refined from, which a fit from the preshape may
-    // not find): every fingertip centre δ_f + radius off its contact, no two fingers colliding
+    // not find): every fingertip centre its standoff (δ_f on this smooth surface) + radius off
+    // its contact, no two fingers colliding
     let fit = &found.hand;
+    let standoffs = input.standoffs(&found.points, 0.02);
+    assert!(
+        standoffs.iter().all(|&t| (t - 0.02).abs() < 1e-12),
+        "{standoffs:?}"
+    );
     for (i, &f) in pre.fingers.iter().enumerate() {
-        let target = p[i] + n[i] * (0.02 + hand.fingertip_radius);
+        let target = p[i] + n[i] * (standoffs[i] + hand.fingertip_radius);
         let reached = hand.fingertip_in_world(&fit.palm, f, &fit.joints[f]);
         assert!(
             (reached - target).norm() <= 1e-3,
