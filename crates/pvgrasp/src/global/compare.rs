@@ -30,7 +30,9 @@
 //! off its contact, where at a crease the planner (and the serial trajectory) holds it at the
 //! standoff that clears the faces beside it (30.6 mm there against δ_f = 20 mm); the search's
 //! hand fit now takes the planner's standoffs (`SearchInput::standoffs`), and the planner's
-//! hand holds every optimum of the 30 rows, whose values did not change.
+//! hand holds every optimum of the 30 rows. Their values stayed but for the duck's k_cm = 0
+//! Q1, which rose (1.1310 → 1.1397) and whose climb, which had moved to a lower grasp, now
+//! stays: 2 rows' climbs move.
 
 use super::{global_search, GlobalOptions, GlobalResult, Measure, SearchInput};
 use crate::camera::Camera;
