@@ -17,41 +17,6 @@ pub struct HandFit {
     pub residual: f64,
 }
 
-/// The hand placed for contacts `contacts` (m) with outward normals `normals` (the preshape's
-/// fingers, in order): the fingertip centres `standoffs` (m, each contact's) + fingertip radius
-/// off the contacts — δ_f where the surface is smooth, more at a crease, as the local planner
-/// and the trajectories hold them (`SurfaceQuery::standoff`; at δ_f everywhere, the search's
-/// optima on three of the bunny's rows put a fingertip 10.6 mm nearer a crease than the
-/// planner's hand, or the serial trajectory, would hold it). The palm keeps the preshape's orientation, turned about the
-/// approach axis by the circular mean of the angles from each finger's base to its contact
-/// (twice, as the planner converges to it), at the preshape's offset from the contacts'
-/// centroid, moved up to three times (at most 3 cm in all) against the fingers' mean shortfall.
-/// `Some` when every grasping finger reaches within `reach_tolerance` (m) and no two fingers
-/// collide.
-pub fn hand_fits(
-    hand: &Hand,
-    preshape: &HandPreshape,
-    contacts: &[Vec3],
-    normals: &[Vec3],
-    standoffs: &[f64],
-    reach_tolerance: f64,
-) -> Option<HandFit> {
-    let preshape_centroid = preshape.contacts.iter().sum::<Vec3>() / preshape.contacts.len() as f64;
-    let from = FitFrom {
-        offset: preshape.palm.translation.vector - preshape_centroid,
-        joints: &preshape.joints,
-    };
-    hand_fits_from(
-        hand,
-        preshape,
-        contacts,
-        normals,
-        standoffs,
-        reach_tolerance,
-        &from,
-    )
-}
-
 /// Where a hand fit starts: the palm's offset from the contacts' centroid (m) and the joints
 /// (rad, one vector per finger of the hand) its IK starts from.
 pub struct FitFrom<'a> {
@@ -60,6 +25,17 @@ pub struct FitFrom<'a> {
 }
 
 impl<'a> FitFrom<'a> {
+    /// The start at the hand preshape: its palm's offset from its contacts' centroid and its
+    /// joints.
+    pub fn preshape(preshape: &'a HandPreshape) -> Self {
+        let centroid =
+            preshape.contacts.iter().sum::<Vec3>() / preshape.contacts.len().max(1) as f64;
+        Self {
+            offset: preshape.palm.translation.vector - centroid,
+            joints: &preshape.joints,
+        }
+    }
+
     /// The start at the hand `fit` of the grasp with contacts `contacts` (m): a grasp next to
     /// it fitted from there, as the local climb's IK starts from the grasp before (the hand
     /// preshape's joints reach some grasps next to the search's optimum only from a local
@@ -73,9 +49,19 @@ impl<'a> FitFrom<'a> {
     }
 }
 
-/// [`hand_fits`] from `from`: the palm first at `from`'s offset from the contacts' centroid,
-/// the IK from its joints.
-pub fn hand_fits_from(
+/// The hand placed for contacts `contacts` (m) with outward normals `normals` (the preshape's
+/// fingers, in order): the fingertip centres `standoffs` (m, each contact's) + fingertip radius
+/// off the contacts — δ_f where the surface is smooth, more at a crease, as the local planner
+/// and the trajectories hold them (`SurfaceQuery::standoff`; at δ_f everywhere, the search's
+/// optima on three of the bunny's rows put a fingertip 10.6 mm nearer a crease than the
+/// planner's hand, or the serial trajectory, would hold it). The palm keeps the preshape's
+/// orientation, turned about the approach axis by the circular mean of the angles from each
+/// finger's base to its contact (twice, as the planner converges to it), first at `from`'s
+/// offset from the contacts' centroid, moved up to three times (at most 3 cm in all) against
+/// the fingers' mean shortfall; the IK starts from `from`'s joints (`FitFrom::preshape`, or
+/// `FitFrom::at` a grasp next to this one). `Some` when every grasping finger reaches within
+/// `reach_tolerance` (m) and no two fingers collide.
+pub fn hand_fits(
     hand: &Hand,
     preshape: &HandPreshape,
     contacts: &[Vec3],

@@ -41,7 +41,7 @@ mod sampling;
 use refine::{best_and_near, refine, seeds, SEED_SEPARATION};
 use sampling::{farthest_points, subsets};
 
-pub use fit::{hand_fits, hand_fits_from, FitFrom, HandFit};
+pub use fit::{hand_fits, FitFrom, HandFit};
 
 use crate::hand::{fingertips_apart, Hand, HandPreshape};
 use crate::membrane::Snapshot;
@@ -355,9 +355,9 @@ impl SearchInput<'_> {
     }
 
     /// The hand at the grasp at `points` (fingers' order), if it fits: the fingertip spheres
-    /// apart at the contacts, then [`hand_fits`] (from the hand preshape), or with `near` (a
-    /// grasp next to it) first from `near`'s hand, as the local climb's IK starts from the grasp
-    /// before (`FitFrom::at`; from the preshape where that fails).
+    /// apart at the contacts, then [`hand_fits`] from the hand preshape (`FitFrom::preshape`),
+    /// or with `near` (a grasp next to it) first from `near`'s hand, as the local climb's IK
+    /// starts from the grasp before (`FitFrom::at`; from the preshape where that fails).
     fn hand_at(
         &self,
         points: &[usize],
@@ -370,19 +370,19 @@ impl SearchInput<'_> {
         }
         let standoffs = self.standoffs(points, opts.safety_distance);
         let tolerance = opts.reach_tolerance;
-        near.and_then(|g| {
-            let from = FitFrom::at(&g.hand, &self.contacts(&g.points).0);
-            hand_fits_from(
+        let fit = |from: &FitFrom| {
+            hand_fits(
                 self.hand,
                 self.preshape,
                 &p,
                 &n,
                 &standoffs,
                 tolerance,
-                &from,
+                from,
             )
-        })
-        .or_else(|| hand_fits(self.hand, self.preshape, &p, &n, &standoffs, tolerance))
+        };
+        near.and_then(|g| fit(&FitFrom::at(&g.hand, &self.contacts(&g.points).0)))
+            .or_else(|| fit(&FitFrom::preshape(self.preshape)))
     }
 }
 
