@@ -475,12 +475,13 @@ pub fn global_search(input: &SearchInput, opts: &GlobalOptions) -> Option<Global
          membrane points above the table ({subsets_count} subsets whose plane is within {tilt:.0}° of \
          the hand preshape's grasp plane{through}), ranked by an upper bound \
          of {q} ({bound}) and walked by branch and bound with the exact {q} and the hand's reach \
-         (fingertips apart at the contacts, IK within {tol} mm at δ_f, joint limits, no finger \
-         collision; {measured} measured); plus {r} random feasible grasps over all {e} points; \
+         (fingertips apart at the contacts, IK within {tol} mm with each fingertip at the planner's \
+         standoff, δ_f or more at a crease, joint limits, no finger collision; {measured} \
+         measured); plus {r} random feasible grasps over all {e} points; \
          the {REFINED} best of all and the {REFINED} best {sep} mm apart (d_M) refined by moving \
          one contact at a time to a grid point up to \
-         {rings} rings out, or two at once within {pair_rings} ring(s), while {q} improves \
-         ({moves} moves in all)",
+         {rings} rings out, or two at once within {pair_rings} ring(s), while {q} improves, \
+         each trial's hand fitted from the grasp refined ({moves} moves in all)",
         k = candidates.len(),
         m = input.surface.positions.len(),
         q = opts.measure.name().to_uppercase(),
