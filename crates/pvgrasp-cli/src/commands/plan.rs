@@ -25,6 +25,7 @@ use pvgrasp::planner::Termination;
 use pvgrasp::quality::QualityOptions;
 use pvgrasp::silhouette::Silhouette;
 use pvgrasp::views::Views;
+use rayon::prelude::*;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -425,8 +426,9 @@ pub fn stage_times(t: &pvgrasp::grasp::StageTimes) -> Value {
 
 /// Warnings for silhouettes with holes: the object is likely not genus 0.
 fn genus_warnings(sils: &[Silhouette]) -> Vec<String> {
+    // the views on every core (rayon): 13 of 1280x960 take 5–9 ms on one
     let holed: Vec<String> = sils
-        .iter()
+        .par_iter()
         .enumerate()
         .filter(|(_, s)| s.holes(0.005) > 0)
         .map(|(k, _)| k.to_string())

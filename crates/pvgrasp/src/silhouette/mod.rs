@@ -47,6 +47,7 @@ use border::{cut_object, object_coloured_clusters};
 use clean::{coarse_resolution, fill_holes, full_resolution, largest_label, object_window};
 use image::{GrayImage, Luma, RgbImage};
 use imageproc::distance_transform::Norm;
+use imageproc::drawing::flood_fill_mut;
 use imageproc::region_labelling::{connected_components, Connectivity};
 
 /// A pixel box: the inclusive pixel indices of the silhouette's extreme columns and rows.
@@ -97,11 +98,16 @@ impl Silhouette {
     /// The background regions the object encloses (not connected to the background around it,
     /// 4-connected) larger than `min_fraction` of the object's area: a handle or a hole seen
     /// through — a sign that the object is not genus 0.
+    ///
+    /// The background around the object is flood-filled first (imageproc's span fill), and only
+    /// where that leaves `min_fraction` of the area or more unfilled are the enclosed regions
+    /// labelled (imageproc's connected components) to count those that large: labelling every
+    /// box took 44 ms over the teddy's 13 views of 1280x960, more than its whole plan.
     pub fn holes(&self, min_fraction: f64) -> usize {
         let b = self.bbox;
         let (w, h) = (b.umax - b.umin + 3, b.vmax - b.vmin + 3);
-        // the box with a one-pixel background frame; background pixels labelled
-        let crop = GrayImage::from_fn(w, h, |x, y| {
+        // the box with a one-pixel background frame: background 255, object 0
+        let mut crop = GrayImage::from_fn(w, h, |x, y| {
             let (u, v) = ((x + b.umin) as i64 - 1, (y + b.vmin) as i64 - 1);
             let inside = u >= 0
                 && v >= 0
@@ -110,15 +116,18 @@ impl Silhouette {
                 && self.mask.get_pixel(u as u32, v as u32)[0] >= 128;
             Luma([if inside { 0 } else { 255 }])
         });
-        let labels = connected_components(&crop, Connectivity::Four, Luma([0u8]));
-        let outside = labels.get_pixel(0, 0)[0];
-        let mut sizes = std::collections::HashMap::new();
-        for p in labels.pixels() {
-            if p[0] != 0 && p[0] != outside {
-                *sizes.entry(p[0]).or_insert(0u64) += 1;
-            }
-        }
         let least = (min_fraction * self.area as f64).max(1.0);
+        // the background around the object, filled; what is left of 255 is enclosed
+        flood_fill_mut(&mut crop, 0, 0, Luma([0]));
+        let enclosed = crop.as_raw().iter().filter(|&&p| p == 255).count();
+        if (enclosed as f64) < least {
+            return 0;
+        }
+        let labels = connected_components(&crop, Connectivity::Four, Luma([0u8]));
+        let mut sizes = std::collections::HashMap::new();
+        for p in labels.pixels().filter(|p| p[0] != 0) {
+            *sizes.entry(p[0]).or_insert(0u64) += 1;
+        }
         sizes.values().filter(|&&n| n as f64 >= least).count()
     }
 }
@@ -386,6 +395,42 @@ mod tests {
             let ch = 1 + ((size.1 * (h - v0) as f64) as u32).min(h - v0 - 1);
             let expected = image::imageops::crop_imm(&mask, u0, v0, cw, ch).to_image();
             proptest::prop_assert_eq!(crop_window(&mask, u0, v0, cw, ch), expected);
+        }
+
+        #[test]
+        fn holes_are_the_enclosed_background_regions_labelled_over_the_whole_image(
+            (w, h) in (5u32..40, 5u32..40),
+            density in 0.2..0.9f64,
+            seed in 0u64..10_000,
+            min_fraction in 0.0..0.05f64,
+        ) {
+            // random object pixels inside a two-pixel background border
+            let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+            let mask = GrayImage::from_fn(w, h, |x, y| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let object = (state % 1000) as f64 / 1000.0 < density;
+                let inner = x >= 2 && y >= 2 && x + 2 < w && y + 2 < h;
+                Luma([if inner && object { 255 } else { 0 }])
+            });
+            let Ok(silhouette) = from_mask(&mask) else {
+                return Ok(());
+            };
+            // the reference: every 4-connected background region of the whole image but the
+            // one at its corner, counted where it is at least the fraction of the area
+            let background = GrayImage::from_fn(w, h, |x, y| {
+                Luma([if mask.get_pixel(x, y)[0] >= 128 { 0 } else { 255 }])
+            });
+            let labels = connected_components(&background, Connectivity::Four, Luma([0u8]));
+            let outside = labels.get_pixel(0, 0)[0];
+            let mut sizes = std::collections::HashMap::new();
+            for p in labels.pixels().filter(|p| p[0] != 0 && p[0] != outside) {
+                *sizes.entry(p[0]).or_insert(0u64) += 1;
+            }
+            let least = (min_fraction * silhouette.area as f64).max(1.0);
+            let expected = sizes.values().filter(|&&n| n as f64 >= least).count();
+            proptest::prop_assert_eq!(silhouette.holes(min_fraction), expected);
         }
     }
 
