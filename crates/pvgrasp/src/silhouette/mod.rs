@@ -427,8 +427,8 @@ mod tests {
 
         #[test]
         fn extent_is_the_box_and_count_of_the_object_pixels(
-            (w, h) in (1u32..200, 1u32..20),
-            density in 0.0..0.2f64,
+            (w, h) in (1u32..600, 1u32..12),
+            density in proptest::prop_oneof![proptest::strategy::Just(0.0), 0.0..0.1f64, 0.9..1.0f64, proptest::strategy::Just(1.0)],
             seed in 0u64..10_000,
         ) {
             let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
