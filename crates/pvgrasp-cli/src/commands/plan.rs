@@ -426,7 +426,7 @@ pub fn stage_times(t: &pvgrasp::grasp::StageTimes) -> Value {
 
 /// Warnings for silhouettes with holes: the object is likely not genus 0.
 fn genus_warnings(sils: &[Silhouette]) -> Vec<String> {
-    // the views on every core (rayon): 13 of 1280x960 take 5–9 ms on one
+    // the views on every core (rayon)
     let holed: Vec<String> = sils
         .par_iter()
         .enumerate()

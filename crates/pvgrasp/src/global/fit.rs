@@ -25,15 +25,20 @@ pub struct FitFrom<'a> {
 }
 
 impl<'a> FitFrom<'a> {
+    /// The start of a hand with palm → world `palm` and joints `joints` (rad) at a grasp with
+    /// contacts `contacts` (m).
+    fn palm_at(palm: &Isometry3<f64>, contacts: &[Vec3], joints: &'a [DVector<f64>]) -> Self {
+        let centroid = contacts.iter().sum::<Vec3>() / contacts.len().max(1) as f64;
+        Self {
+            offset: palm.translation.vector - centroid,
+            joints,
+        }
+    }
+
     /// The start at the hand preshape: its palm's offset from its contacts' centroid and its
     /// joints.
     pub fn preshape(preshape: &'a HandPreshape) -> Self {
-        let centroid =
-            preshape.contacts.iter().sum::<Vec3>() / preshape.contacts.len().max(1) as f64;
-        Self {
-            offset: preshape.palm.translation.vector - centroid,
-            joints: &preshape.joints,
-        }
+        Self::palm_at(&preshape.palm, &preshape.contacts, &preshape.joints)
     }
 
     /// The start at the hand `fit` of the grasp with contacts `contacts` (m): a grasp next to
@@ -41,11 +46,7 @@ impl<'a> FitFrom<'a> {
     /// preshape's joints reach some grasps next to the search's optimum only from a local
     /// minimum of the IK, where the climb from the optimum reached them).
     pub fn at(fit: &'a HandFit, contacts: &[Vec3]) -> Self {
-        let centroid = contacts.iter().sum::<Vec3>() / contacts.len().max(1) as f64;
-        Self {
-            offset: fit.palm.translation.vector - centroid,
-            joints: &fit.joints,
-        }
+        Self::palm_at(&fit.palm, contacts, &fit.joints)
     }
 }
 

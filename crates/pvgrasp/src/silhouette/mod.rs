@@ -406,6 +406,14 @@ mod tests {
     use super::*;
     use crate::camera::{Camera, Intrinsics};
 
+    /// The next of a xorshift sequence (`state` odd): the property tests' random pixels.
+    fn xorshift(state: &mut u64) -> u64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        *state
+    }
+
     proptest::proptest! {
         #[test]
         fn a_window_copied_by_rows_is_image_s_crop(
@@ -433,11 +441,9 @@ mod tests {
         ) {
             let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
             let mask = GrayImage::from_fn(w, h, |_, _| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                let object = ((state >> 11) % 1000) as f64 / 1000.0 < density;
-                Luma([if object { 128 + (state % 128) as u8 } else { (state % 128) as u8 }])
+                let r = xorshift(&mut state);
+                let object = ((r >> 11) % 1000) as f64 / 1000.0 < density;
+                Luma([if object { 128 + (r % 128) as u8 } else { (r % 128) as u8 }])
             });
             let pixels: Vec<(u32, u32)> = mask
                 .enumerate_pixels()
@@ -466,10 +472,7 @@ mod tests {
             // random object pixels inside a two-pixel background border
             let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
             let mask = GrayImage::from_fn(w, h, |x, y| {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                let object = (state % 1000) as f64 / 1000.0 < density;
+                let object = (xorshift(&mut state) % 1000) as f64 / 1000.0 < density;
                 let inner = x >= 2 && y >= 2 && x + 2 < w && y + 2 < h;
                 Luma([if inner && object { 255 } else { 0 }])
             });
