@@ -57,6 +57,7 @@ fn benches(c: &mut Criterion) {
             starts: 1,
             start_tilt: 0.0,
             start_shift: 0.0,
+            start_saddle: 0.0,
             ..Ascent::default()
         },
         ..PlannerParams::default()

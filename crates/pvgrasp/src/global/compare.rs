@@ -392,17 +392,22 @@ pub fn table_one(
         1 => "one contact at a time, or two at once within a ring where one is stuck".into(),
         r => format!("one contact at a time, or two at once within {r} rings where one is stuck"),
     };
-    let starts = |k: f64| ascent.other_starts(k);
+    let starts = |k: f64| ascent.other_starts(k, opts.fingers.len());
     let others = if starts(1.0) == starts(0.0) {
         starts(1.0).to_string()
     } else {
         format!("{} (with k_cm = 0: {})", starts(1.0), starts(0.0))
     };
+    let kinds = if ascent.start_saddle > 0.0 && opts.fingers.len() >= 4 {
+        "turns, tilts, shifts and saddles"
+    } else {
+        "turns, tilts and shifts"
+    };
     let local_method = if climbing {
         format!(
             "the parallel local plan (§V's forces, the sub-grid refinement), then a hill climb \
              of the row's measure over the membrane's grid ({pairs}) from that grasp and \
-             {others} other starts (turns, tilts and shifts of it), the highest kept \
+             {others} other starts ({kinds} of it), the highest kept \
              (planner.ascent), one plan per measure"
         )
     } else {

@@ -28,9 +28,10 @@
 //! to climb; the ascent climbs the hull's smallest facet offset instead
 //! (`quality::signed_epsilon`: ε inside, minus how far outside the origin is).
 //!
-//! The climb is made from several starts (`starts`, 4, `start_tilt`, 15°, and `start_shift`,
-//! 0.4 ρ; `starts.rs`): the paper's grasp, three turns of it about the approach axis, four
-//! tilts and, with k_cm = 0, two shifts; the highest climb is the plan.
+//! The climb is made from several starts (`starts`, 4, `start_tilt`, 15°, `start_shift`,
+//! 0.4 ρ, and `start_saddle`, 0.2 ρ; `starts.rs`): the paper's grasp, three turns of it about
+//! the approach axis, four tilts, with k_cm = 0 two shifts, and with four fingers or more two
+//! saddles; the highest climb is the plan.
 //!
 //! A candidate must also leave the fingertip spheres apart at the contacts
 //! (`hand::fingertips_apart`): the finger check is made at the standoff δ_f, where two

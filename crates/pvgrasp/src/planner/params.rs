@@ -115,6 +115,11 @@ pub struct Ascent {
     /// More starts where k_cm = 0 (no c_m constraint): the paper's grasp moved along the
     /// normal of the preshape's grasp plane each way by this share of ρ (0: none).
     pub start_shift: f64,
+    /// More starts with four fingers or more: the paper's grasp bent into a saddle, each
+    /// contact moved along the normal of the preshape's grasp plane by this share of ρ times
+    /// cos 2θ (θ its angle about the approach axis from the first contact's), each way (0:
+    /// none). No rigid motion gives such a grasp, and three contacts always lie in a plane.
+    pub start_saddle: f64,
     /// A start the hand cannot follow the whole way (a finger out of reach at a via point, a
     /// contact that would jump or leave the table or the room to hover, the plane past its
     /// limits) is climbed from the last via point the hand held when that is at least this
@@ -157,6 +162,7 @@ impl Default for Ascent {
             starts: 4,
             start_tilt: 15f64.to_radians(),
             start_shift: 0.4,
+            start_saddle: 0.2,
             start_least_way: 0.25,
             start_least_way_q3: 1.0,
             trial_restarts: 1,

@@ -1,5 +1,5 @@
 //! Beyond the paper: the ascent (`ascent.rs`) from more than one start (`Ascent::starts`,
-//! `Ascent::start_tilt`, `Ascent::start_shift`).
+//! `Ascent::start_tilt`, `Ascent::start_shift`, `Ascent::start_saddle`).
 //!
 //! A hill climb of a quality measure ends at the first local optimum above where it starts, and the
 //! paper's grasp is one start only: planar, equilateral, centred on c_m, turned about the approach
@@ -11,7 +11,16 @@
 //! `start_shift` ρ (the frictionless measures reward contacts far from c_m: on the teddy at k_cm =
 //! 0 the Q2 optimum holds the head, and the climb from its middle reached 71% of it, from the
 //! shifted start 92%; the bottle's Q1 optimum has a finger on the cap, 46% → 97%: `pvgrasp demo`,
-//! with its pair moves). The contacts slide there along the surface at rest (in steps of 0.5 mm,
+//! with its pair moves), and — with four fingers or more — bent into a saddle each way: each
+//! contact moved along that normal by ± `start_saddle` ρ cos 2θ, θ its angle about the normal
+//! from the first contact's, so that alternate contacts go up and down while the least-squares
+//! plane stays (three contacts always lie in a plane, and no rigid motion of a planar grasp
+//! bends it). The bottle's best grasps with four fingers hold it at two heights: with the
+//! saddles at 0.2 ρ `pvgrasp demo`'s bottle rose at k_cm = 1 from 81%, 70% and 89% of the
+//! global Q1, Q2 and Q3 optima to 85%, 84% and 99%, at k_cm = 0 Q3 from 88% to 99%, and
+//! `compare builtin:bottle --fingers 4` at k_cm = 1 Q3 from 83% to 101% (0.1286 → 0.1572, above
+//! the search's 0.1555), Q1 0.2216 → 0.2477 (the search's optimum 0.2263); at 0.15 ρ and 0.25
+//! ρ the demo's k_cm = 1 Q1 and Q2 stayed at 81% and 70%. The contacts slide there along the surface at rest (in steps of 0.5 mm,
 //! each turned point projected back on the surface) while no contact jumps (across a valley of
 //! the surface), the hand holds every via point (2 mm apart) of the way, the fingertips clear
 //! the table and fit beside the surface, and the grasp plane keeps the constraints the climb
@@ -25,8 +34,8 @@
 //! (`quality::EpsilonMemo`: climbs that end at one grasp measure the same trials round it; the
 //! teddy's k_cm = 1 Q3 plan 62.6 → 56.1 ms, k_cm = 0 77.6 → 75.6 ms, medians of seven, the same
 //! plans); the grasp of the highest climb is the plan, and its trajectory follows the way to its
-//! start and then its climb. `starts = 1` with `start_tilt = 0` and `start_shift = 0` is the one
-//! climb from the paper's grasp.
+//! start and then its climb. `starts = 1` with `start_tilt = 0`, `start_shift = 0` and
+//! `start_saddle = 0` is the one climb from the paper's grasp.
 //!
 //! Measured with `pvgrasp eval ../shared/objects/objects.json` (genus-0 grasps held, of 50 with
 //! 3 fingers / 50 with 4, at 1280x960 and at 640x480): one start 45 / 45 and 44 / 47; four
@@ -52,23 +61,34 @@ const TILTS: usize = 4;
 /// The shifted starts: each way along the preshape's plane normal.
 const SHIFTS: usize = 2;
 
+/// The saddle starts (four fingers or more): each way.
+const SADDLES: usize = 2;
+
 /// The way from the paper's grasp to a start: turned by `angle` (rad) about `axis` through c_m,
-/// then moved by `shift` (m).
+/// then moved by `shift` (m), and each contact by `saddle` (m, along the preshape's plane
+/// normal) times cos 2θ, θ its angle about the approach axis from the first contact's.
 #[derive(Clone, Copy)]
 struct Way {
     axis: Unit<Vec3>,
     angle: f64,
     shift: Vec3,
+    saddle: f64,
 }
 
 impl super::Ascent {
-    /// The starts besides the paper's grasp: `starts` − 1 turns, the tilts when `start_tilt`
-    /// > 0, and with `k_cm` = 0 the shifts when `start_shift` > 0.
-    pub fn other_starts(&self, k_cm: f64) -> usize {
+    /// The starts besides the paper's grasp of `fingers` contacts: `starts` − 1 turns, the
+    /// tilts when `start_tilt` > 0, with `k_cm` = 0 the shifts when `start_shift` > 0, and
+    /// with four fingers or more the saddles when `start_saddle` > 0.
+    pub fn other_starts(&self, k_cm: f64, fingers: usize) -> usize {
         self.starts.max(1) - 1
             + if self.start_tilt > 0.0 { TILTS } else { 0 }
             + if self.start_shift > 0.0 && k_cm == 0.0 {
                 SHIFTS
+            } else {
+                0
+            }
+            + if self.start_saddle > 0.0 && fingers >= 4 {
+                SADDLES
             } else {
                 0
             }
@@ -90,6 +110,7 @@ impl Planner<'_> {
             axis,
             angle,
             shift: Vec3::zeros(),
+            saddle: 0.0,
         };
         let mut ways: Vec<Way> = (0..ascent.starts.max(1))
             .map(|j| {
@@ -124,7 +145,20 @@ impl Planner<'_> {
                 });
             }
         }
-        debug_assert_eq!(ways.len(), 1 + ascent.other_starts(k_cm));
+        if ascent.start_saddle > 0.0 && paper.contacts.len() >= 4 {
+            // bent along the plane's normal, each way (the least-squares plane stays)
+            let saddle = ascent.start_saddle * self.center_of_mass(snap).1;
+            for saddle in [saddle, -saddle] {
+                ways.push(Way {
+                    saddle,
+                    ..turn(axis, 0.0)
+                });
+            }
+        }
+        debug_assert_eq!(
+            ways.len(),
+            1 + ascent.other_starts(k_cm, paper.contacts.len())
+        );
         if ascent.measure.is_none() || ways.len() == 1 {
             // one start: the climb from the paper's grasp, here
             let climb = self.ascend(snap, &EpsilonMemo::default());
@@ -210,19 +244,21 @@ impl Planner<'_> {
         let limits = self.climb_limits(snap, paper);
         let (radius, delta) = (self.hand.fingertip_radius, self.params.safety_distance);
         let axis = way.axis;
+        // each contact's move along the plane's normal: the shift and its part of the saddle
+        let shifts = saddle_shifts(&paper.contacts, &c_m, &self.preshape_normal, way);
         let arc = paper
             .contacts
             .iter()
-            .map(|p| {
+            .zip(&shifts)
+            .map(|(p, shift)| {
                 let v = p - c_m;
-                (v - axis.into_inner() * v.dot(&axis)).norm() * way.angle.abs()
+                (v - axis.into_inner() * v.dot(&axis)).norm() * way.angle.abs() + shift.norm()
             })
-            .fold(0.0, f64::max)
-            + way.shift.norm();
+            .fold(0.0, f64::max);
         // marched in steps of a quarter of the via points' spacing, a via point every fourth
         let parts = 4 * ((arc / TRAIL_SPACING).ceil() as usize).max(1);
         let turn = UnitQuaternion::from_axis_angle(&axis, way.angle / parts as f64);
-        let step = way.shift / parts as f64;
+        let steps: Vec<Vec3> = shifts.iter().map(|s| s / parts as f64).collect();
         let mut contacts = paper.contacts.clone();
         let mut last = paper.contacts.clone();
         // each contact's grid point at this step, and at the last via point the hand held, with
@@ -234,7 +270,7 @@ impl Planner<'_> {
             // slides along the surface; one that would jump (across a valley) ends the slide
             let mut normals = Vec::new();
             for (i, p) in contacts.iter_mut().enumerate() {
-                let on = rest.project(&(c_m + turn * (*p - c_m) + step));
+                let on = rest.project(&(c_m + turn * (*p - c_m) + steps[i]));
                 if (on.point - last[i]).norm() > 2.0 * TRAIL_SPACING
                     || !fingertip_clears_table(self.table, &on.point, &on.normal, radius)
                 {
@@ -291,10 +327,85 @@ impl Planner<'_> {
     }
 }
 
+/// Each move (m) of `contacts` (m) on the way to a start: `way.shift`, plus `way.saddle`
+/// cos 2θ along the plane's unit `normal`, θ the contact's angle about it through `c_m` from
+/// the first contact's.
+fn saddle_shifts(contacts: &[Vec3], c_m: &Vec3, normal: &Vec3, way: Way) -> Vec<Vec3> {
+    let first = contacts.first().map_or(Vec3::x(), |p| p - c_m);
+    contacts
+        .iter()
+        .map(|p| {
+            let theta = if way.saddle == 0.0 {
+                0.0
+            } else {
+                super::angle_about(&first, &(p - c_m), normal)
+            };
+            way.shift + normal * way.saddle * (2.0 * theta).cos()
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
-    use super::ranked;
+    use super::{ranked, saddle_shifts, Way};
     use crate::rng::SplitMix64;
+    use crate::Vec3;
+    use nalgebra::Unit;
+
+    /// A saddle moves four contacts 90° apart round c_m alternately up and down its plane's
+    /// normal by the whole amount, two opposite ones not at all at 45° off, and adds the
+    /// shift; the contacts' mean move is the shift, whatever the contacts' radii and turn.
+    #[test]
+    fn a_saddle_moves_the_contacts_by_cos_two_theta_along_the_normal() {
+        let c_m = Vec3::new(0.1, -0.2, 0.05);
+        let normal = Vec3::new(1.0, 2.0, 2.0) / 3.0;
+        let u = normal.cross(&Vec3::x()).normalize();
+        let v = normal.cross(&u);
+        let mut rng = SplitMix64::new(7);
+        for _ in 0..100 {
+            let turn = rng.next_f64() * std::f64::consts::TAU;
+            let shift = Vec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 0.01;
+            let saddle = 0.02 * (rng.next_f64() - 0.5);
+            let mut grasp = |angles: &[f64]| -> Vec<Vec3> {
+                angles
+                    .iter()
+                    .map(|a| {
+                        let r = 0.03 + 0.02 * rng.next_f64();
+                        c_m + (u * (a + turn).cos() + v * (a + turn).sin()) * r
+                    })
+                    .collect()
+            };
+            let way = Way {
+                axis: Unit::new_normalize(normal),
+                angle: 0.0,
+                shift,
+                saddle,
+            };
+            let quarter = std::f64::consts::FRAC_PI_2;
+            let moved = saddle_shifts(
+                &grasp(&[0.0, quarter, 2.0 * quarter, 3.0 * quarter]),
+                &c_m,
+                &normal,
+                way,
+            );
+            for (i, m) in moved.iter().enumerate() {
+                let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+                assert!(
+                    (m - shift - normal * saddle * sign).norm() < 1e-12,
+                    "{i}: {m}"
+                );
+            }
+            let mean = moved.iter().sum::<Vec3>() / 4.0;
+            assert!((mean - shift).norm() < 1e-12);
+            let off = saddle_shifts(
+                &grasp(&[0.0, quarter / 2.0, 5.0 * quarter / 2.0]),
+                &c_m,
+                &normal,
+                way,
+            );
+            assert!((off[1] - shift).norm() < 1e-12 && (off[2] - shift).norm() < 1e-12);
+        }
+    }
 
     /// `ranked` keeps the order of values, ties values a few roundings apart, and keeps apart
     /// values a millionth apart.

@@ -117,21 +117,25 @@ fn largest_step(history: &[Grasp]) -> f64 {
 
 /// The ascent from four starts (the paper's grasp and three turns of it) ends no lower than
 /// from the paper's grasp alone, which is one of them, from eight (four tilts besides) no
-/// lower than from four, and from ten (with k_cm = 0, two shifts besides) no lower than from
-/// eight — on the bumpy egg (one ring) higher at least once — and from the paper's grasp on,
-/// the trajectory's grasps follow the way to the start taken and the climb from it in steps
-/// shorter than two via-point spacings. With k_cm = 1 there are no shifted starts.
+/// lower than from four, from ten (with k_cm = 0, two shifts besides) no lower than from
+/// eight, and with four fingers from twelve (two saddles besides) no lower than from ten — on
+/// the bumpy egg (one ring) higher at least once — and from the paper's grasp on, the
+/// trajectory's grasps follow the way to the start taken and the climb from it in steps
+/// shorter than two via-point spacings. With k_cm = 1 there are no shifted starts, with three
+/// fingers no saddles.
 #[test]
 fn more_starts_never_end_lower_and_the_turn_to_a_start_is_followed() {
     use crate::quality::Measure;
     let (e, snap) = bumpy_egg();
-    let shifted = |starts: usize, start_tilt: f64, start_shift: f64| Ascent {
+    let bent = |starts: usize, start_tilt: f64, start_shift: f64, start_saddle: f64| Ascent {
         starts,
         start_tilt,
         start_shift,
+        start_saddle,
         max_ring: 1,
         ..climbing(Some(Measure::Q3))
     };
+    let shifted = |starts, start_tilt, start_shift| bent(starts, start_tilt, start_shift, 0.0);
     let from = |starts: usize, start_tilt: f64| shifted(starts, start_tilt, 0.0);
     let tilt = 15f64.to_radians();
     let mut higher = 0;
@@ -144,24 +148,40 @@ fn more_starts_never_end_lower_and_the_turn_to_a_start_is_followed() {
             plan_climbing(&snap, &e, &fingers, gains.clone(), false, from(4, 0.0));
         let (eight, _, _, h8) =
             plan_climbing(&snap, &e, &fingers, gains.clone(), false, from(4, tilt));
-        let (ten, _, _, h10) =
-            plan_climbing(&snap, &e, &fingers, gains, false, shifted(4, tilt, 0.4));
-        let [q_one, q_four, q_eight, q_ten] = [one, four, eight, ten].map(|g| q3_on(&snap, &g));
+        let (ten, _, _, h10) = plan_climbing(
+            &snap,
+            &e,
+            &fingers,
+            gains.clone(),
+            false,
+            shifted(4, tilt, 0.4),
+        );
+        let (twelve, _, _, h12) =
+            plan_climbing(&snap, &e, &fingers, gains, false, bent(4, tilt, 0.4, 0.2));
+        let [q_one, q_four, q_eight, q_ten, q_twelve] =
+            [one, four, eight, ten, twelve].map(|g| q3_on(&snap, &g));
         // from the paper's grasp on: the way to the start and the climb
-        let step = [&h4, &h8, &h10]
+        let step = [&h4, &h8, &h10, &h12]
             .map(|h| largest_step(&h[paper.len() - 1..]))
             .into_iter()
             .fold(0.0, f64::max);
         eprintln!(
             "bumpy egg, {} fingers, k_cm = {k_cm}: Q3 {q_one:.5} from one start, {q_four:.5} \
-             from four, {q_eight:.5} from eight (tilted too), {q_ten:.5} with the shifts; \
-             largest step after the paper's grasp {:.1} mm",
+             from four, {q_eight:.5} from eight (tilted too), {q_ten:.5} with the shifts, \
+             {q_twelve:.5} with the saddles; largest step after the paper's grasp {:.1} mm",
             fingers.len(),
             step * 1e3
         );
         if k_cm > 0.0 {
             assert_eq!(q_ten, q_eight, "shifted starts with k_cm = {k_cm}");
         }
+        if fingers.len() < 4 {
+            assert_eq!(q_twelve, q_ten, "saddles with {} fingers", fingers.len());
+        }
+        assert!(
+            q_twelve >= q_ten,
+            "Q3 {q_twelve} with the saddles < {q_ten}"
+        );
         assert!(q_ten >= q_eight, "Q3 {q_ten} with the shifts < {q_eight}");
         assert!(q_four >= q_one, "Q3 {q_four} from four starts < {q_one}");
         assert!(
@@ -174,7 +194,8 @@ fn more_starts_never_end_lower_and_the_turn_to_a_start_is_followed() {
         );
         higher += usize::from(q_four > q_one)
             + usize::from(q_eight > q_four)
-            + usize::from(q_ten > q_eight);
+            + usize::from(q_ten > q_eight)
+            + usize::from(q_twelve > q_ten);
     }
     assert!(higher > 0, "more starts never got higher");
 }
@@ -475,4 +496,65 @@ fn rho_of(snap: &Snapshot, g: &Grasp) -> f64 {
         .iter()
         .map(|p| (p - g.center_of_mass).norm())
         .fold(0.0, f64::max)
+}
+
+/// An upright cylinder of radius `CAN_RADIUS` and half-height `CAN_HALF_HEIGHT` (m) with
+/// rounded edges (the superquadric of exponent 8), centred on the egg's centre.
+fn can() -> (Ellipsoid, Snapshot) {
+    const CAN_RADIUS: f64 = 0.025;
+    const CAN_HALF_HEIGHT: f64 = 0.05;
+    let c = egg_centre();
+    let e = ellipsoid(c, Vec3::new(CAN_HALF_HEIGHT, CAN_RADIUS, CAN_RADIUS));
+    let snap = surface(&e, |p| {
+        let d = p - c;
+        let m = 8.0;
+        let t = ((d.xy().norm() / CAN_RADIUS).powf(m) + (d.z.abs() / CAN_HALF_HEIGHT).powf(m))
+            .powf(-1.0 / m);
+        c + d * t
+    });
+    (e, snap)
+}
+
+/// With four fingers on a can, the two saddle starts (`Ascent::start_saddle`: contacts bent
+/// alternately up and down) never end lower than the other starts alone, and higher at least
+/// once (Q3 at both k_cm, by 14–15%: its best grasps hold the can at alternate heights, which
+/// no climb from a turn, tilt or shift of the paper's planar grasp reached).
+#[test]
+fn saddle_starts_reach_the_grasps_at_two_heights() {
+    use crate::quality::Measure;
+    let (e, snap) = can();
+    let mut higher = 0;
+    for measure in [Measure::Q1, Measure::Q3] {
+        for k_cm in [1.0, 0.0] {
+            let gains = Gains {
+                k_cm,
+                ..Gains::default()
+            };
+            let with = |start_saddle| Ascent {
+                start_saddle,
+                ..climbing(Some(measure))
+            };
+            let fingers = [0, 1, 2, 3];
+            let (flat, _, (_, n_flat), _) =
+                plan_climbing(&snap, &e, &fingers, gains.clone(), false, with(0.0));
+            let (bent, _, (_, n_bent), _) =
+                plan_climbing(&snap, &e, &fingers, gains, false, with(0.2));
+            let q = |g: &Grasp| measure.of(&quality_on(&snap, g));
+            let heights: Vec<String> = bent
+                .contacts
+                .iter()
+                .map(|p| format!("{:.1}", (p.z - egg_centre().z) * 1e3))
+                .collect();
+            eprintln!(
+                "can, {measure:?}, k_cm = {k_cm}: {:.5} from {n_flat} starts, {:.5} from \
+                 {n_bent} with the saddles (heights {} mm)",
+                q(&flat),
+                q(&bent),
+                heights.join(", ")
+            );
+            assert!(q(&bent) >= q(&flat), "{} < {}", q(&bent), q(&flat));
+            higher += usize::from(q(&bent) > q(&flat));
+        }
+    }
+    assert!(higher > 0, "the saddles never got higher");
 }
