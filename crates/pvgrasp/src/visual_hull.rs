@@ -2,7 +2,7 @@
 //! (and inside every image), above the table when one is given.
 //!
 //! The membrane queries V for every point at every step, so each view keeps its silhouette as
-//! one flag per pixel in a window around it, and a query stops at the first view that rejects
+//! one bit per pixel in a window around it, and a query stops at the first view that rejects
 //! the point, trying first the view that rejected the previous query (`hint`). The signed
 //! distance estimate needs each silhouette's signed distance field (imageproc's exact Euclidean
 //! distance transform, in pixels: negative inside the silhouette, positive outside); it is
