@@ -2,7 +2,8 @@
 //! (13 masks of 1280x960, n_s = 1,523): from the hand preshape to the planner's end, with three
 //! fingers, on one core (the paper's whole process: about 1.5 s; the target for planning: 5 ms),
 //! with the paper's planner alone, with the quality ascent that follows it by default, and with
-//! that ascent's pair moves (as `compare` climbs); and the fingers' trajectory along the
+//! that ascent's pair moves (as `compare` climbs), with four fingers without and with the
+//! saddle starts; and the fingers' trajectory along the
 //! default plan's grasps, pushed one at a time (their samples made in batches of 64, the fingers
 //! on threads of their own).
 
@@ -90,6 +91,45 @@ fn benches(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut p = Planner::new(&hand, &pre, &surface, table, params.clone());
+                loop {
+                    if let Some(t) = p.step(&surface, true) {
+                        break black_box((t, p.ascent_moves()));
+                    }
+                }
+            })
+        });
+    }
+    // four fingers: the eight starts, and the two saddles besides (the default)
+    let four = [0, 1, 2, 3];
+    let pre4 = preshape_hand(
+        &hand,
+        &rec.preshape.ellipsoid,
+        &four,
+        table,
+        &PreshapeOptions::default(),
+    )
+    .unwrap();
+    for (name, start_saddle) in [
+        (
+            "planning on the final surface, Q3 ascent from eight starts (teddy, 4 fingers)",
+            0.0,
+        ),
+        (
+            "planning on the final surface, Q3 ascent from eight starts and two saddles \
+             (teddy, 4 fingers)",
+            Ascent::default().start_saddle,
+        ),
+    ] {
+        let params = PlannerParams {
+            ascent: Ascent {
+                start_saddle,
+                ..Ascent::default()
+            },
+            ..PlannerParams::default()
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut p = Planner::new(&hand, &pre4, &surface, table, params.clone());
                 loop {
                     if let Some(t) = p.step(&surface, true) {
                         break black_box((t, p.ascent_moves()));
