@@ -19,14 +19,17 @@ fn benches(c: &mut Criterion) {
     let (rec, hand) = common::teddy_at_rest();
     let table = common::TABLE;
     let fingers = [0, 1, 2];
-    let pre = preshape_hand(
-        &hand,
-        &rec.preshape.ellipsoid,
-        &fingers,
-        table,
-        &PreshapeOptions::default(),
-    )
-    .unwrap();
+    // the hand preshape of `fingers` on the teddy's preshape ellipsoid
+    let preshape = |fingers: &[usize]| {
+        preshape_hand(
+            &hand,
+            &rec.preshape.ellipsoid,
+            fingers,
+            table,
+            &PreshapeOptions::default(),
+        )
+    };
+    let pre = preshape(&fingers).unwrap();
     let surface = rec.membrane.snapshot();
     let mut g = c.benchmark_group("planner");
     g.sample_size(20);
@@ -36,15 +39,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| black_box(SurfaceQuery::at_rest(&surface, &PlannerParams::default())))
     });
     g.bench_function("hand preshape (teddy, 3 fingers)", |b| {
-        b.iter(|| {
-            black_box(preshape_hand(
-                &hand,
-                &rec.preshape.ellipsoid,
-                &fingers,
-                table,
-                &PreshapeOptions::default(),
-            ))
-        })
+        b.iter(|| black_box(preshape(&fingers)))
     });
     let paper = PlannerParams {
         ascent: Ascent {
@@ -63,22 +58,35 @@ fn benches(c: &mut Criterion) {
         },
         ..PlannerParams::default()
     };
-    for (name, params) in [
+    // four fingers: the eight starts, and the two saddles besides (the default)
+    let pre4 = preshape(&[0, 1, 2, 3]).unwrap();
+    let no_saddles = PlannerParams {
+        ascent: Ascent {
+            start_saddle: 0.0,
+            ..Ascent::default()
+        },
+        ..PlannerParams::default()
+    };
+    for (name, pre, params) in [
         (
             "planning on the final surface, paper (teddy, 3 fingers)",
+            &pre,
             paper,
         ),
         (
             "planning on the final surface, Q3 ascent from the paper's grasp (teddy, 3 fingers)",
+            &pre,
             one_start,
         ),
         (
             "planning on the final surface, Q3 ascent from eight starts (teddy, 3 fingers)",
+            &pre,
             PlannerParams::default(),
         ),
         (
             "planning on the final surface, Q3 ascent from eight starts with pair moves \
              (teddy, 3 fingers)",
+            &pre,
             PlannerParams {
                 ascent: Ascent {
                     pair_ring: pvgrasp::global::compare::LOCAL_PAIR_RING,
@@ -87,49 +95,21 @@ fn benches(c: &mut Criterion) {
                 ..PlannerParams::default()
             },
         ),
-    ] {
-        g.bench_function(name, |b| {
-            b.iter(|| {
-                let mut p = Planner::new(&hand, &pre, &surface, table, params.clone());
-                loop {
-                    if let Some(t) = p.step(&surface, true) {
-                        break black_box((t, p.ascent_moves()));
-                    }
-                }
-            })
-        });
-    }
-    // four fingers: the eight starts, and the two saddles besides (the default)
-    let four = [0, 1, 2, 3];
-    let pre4 = preshape_hand(
-        &hand,
-        &rec.preshape.ellipsoid,
-        &four,
-        table,
-        &PreshapeOptions::default(),
-    )
-    .unwrap();
-    for (name, start_saddle) in [
         (
             "planning on the final surface, Q3 ascent from eight starts (teddy, 4 fingers)",
-            0.0,
+            &pre4,
+            no_saddles,
         ),
         (
             "planning on the final surface, Q3 ascent from eight starts and two saddles \
              (teddy, 4 fingers)",
-            Ascent::default().start_saddle,
+            &pre4,
+            PlannerParams::default(),
         ),
     ] {
-        let params = PlannerParams {
-            ascent: Ascent {
-                start_saddle,
-                ..Ascent::default()
-            },
-            ..PlannerParams::default()
-        };
         g.bench_function(name, |b| {
             b.iter(|| {
-                let mut p = Planner::new(&hand, &pre4, &surface, table, params.clone());
+                let mut p = Planner::new(&hand, pre, &surface, table, params.clone());
                 loop {
                     if let Some(t) = p.step(&surface, true) {
                         break black_box((t, p.ascent_moves()));

@@ -14,12 +14,13 @@ use crate::Vec3;
 use image::GrayImage;
 use nalgebra::Point2;
 
+use std::sync::OnceLock;
+
 type Point = Point2<f64>;
 
 /// Where a point projects: `Ok((column, row))` of a window pixel, or `Err` with the projection
 /// (px) outside the window.
 type WindowPixel = Result<(usize, usize), Point>;
-use std::sync::OnceLock;
 
 /// One view of the hull: its camera, and its silhouette and the silhouette's signed distance
 /// field (px) in a window around it (its bounding box widened by [`FIELD_MARGIN`]); beyond the
@@ -98,13 +99,21 @@ impl HullView {
         }
     }
 
+    /// Whether the window pixel at column `i`, row `j` is an object pixel.
+    #[inline]
+    fn is_object(&self, i: usize, j: usize) -> bool {
+        self.object_bits[j * self.row_words + i / 64] >> (i % 64) & 1 == 1
+    }
+
     /// The window of the mask as an image (255 object, 0 background).
     fn window_mask(&self) -> GrayImage {
         let (_, _, w, h) = self.window;
         GrayImage::from_fn(w as u32, h as u32, |i, j| {
-            let (i, j) = (i as usize, j as usize);
-            let bit = self.object_bits[j * self.row_words + i / 64] >> (i % 64) & 1;
-            image::Luma([if bit == 1 { 255 } else { 0 }])
+            image::Luma([if self.is_object(i as usize, j as usize) {
+                255
+            } else {
+                0
+            }])
         })
     }
 
@@ -143,8 +152,7 @@ impl HullView {
     /// Whether `p` projects into an object pixel.
     #[inline]
     fn sees_object(&self, p: &Vec3) -> bool {
-        matches!(self.pixel(p), Some((Ok((i, j)), _))
-            if self.object_bits[j * self.row_words + i / 64] >> (i % 64) & 1 == 1)
+        matches!(self.pixel(p), Some((Ok((i, j)), _)) if self.is_object(i, j))
     }
 
     /// The field at the pixel containing `p`'s projection (px) and the point's depth (m);

@@ -398,7 +398,7 @@ pub fn table_one(
     } else {
         format!("{} (with k_cm = 0: {})", starts(1.0), starts(0.0))
     };
-    let kinds = if ascent.start_saddle > 0.0 && opts.fingers.len() >= 4 {
+    let kinds = if ascent.saddles(opts.fingers.len()) {
         "turns, tilts, shifts and saddles"
     } else {
         "turns, tilts and shifts"

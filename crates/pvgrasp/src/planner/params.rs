@@ -117,7 +117,7 @@ pub struct Ascent {
     pub start_shift: f64,
     /// More starts with four fingers or more: the paper's grasp bent into a saddle, each
     /// contact moved along the normal of the preshape's grasp plane by this share of ρ times
-    /// cos 2θ (θ its angle about the approach axis from the first contact's), each way (0:
+    /// cos 2θ (θ its angle about that normal from the first contact's), each way (0:
     /// none). No rigid motion gives such a grasp, and three contacts always lie in a plane.
     pub start_saddle: f64,
     /// A start the hand cannot follow the whole way (a finger out of reach at a via point, a

@@ -66,7 +66,7 @@ const SADDLES: usize = 2;
 
 /// The way from the paper's grasp to a start: turned by `angle` (rad) about `axis` through c_m,
 /// then moved by `shift` (m), and each contact by `saddle` (m, along the preshape's plane
-/// normal) times cos 2θ, θ its angle about the approach axis from the first contact's.
+/// normal) times cos 2θ, θ its angle about that normal from the first contact's.
 #[derive(Clone, Copy)]
 struct Way {
     axis: Unit<Vec3>,
@@ -87,11 +87,13 @@ impl super::Ascent {
             } else {
                 0
             }
-            + if self.start_saddle > 0.0 && fingers >= 4 {
-                SADDLES
-            } else {
-                0
-            }
+            + if self.saddles(fingers) { SADDLES } else { 0 }
+    }
+
+    /// Whether a grasp of `fingers` contacts is also climbed from the saddles: four or more
+    /// (three always lie in a plane), with `start_saddle` > 0.
+    pub fn saddles(&self, fingers: usize) -> bool {
+        self.start_saddle > 0.0 && fingers >= 4
     }
 }
 
@@ -145,7 +147,7 @@ impl Planner<'_> {
                 });
             }
         }
-        if ascent.start_saddle > 0.0 && paper.contacts.len() >= 4 {
+        if ascent.saddles(paper.contacts.len()) {
             // bent along the plane's normal, each way (the least-squares plane stays)
             let saddle = ascent.start_saddle * self.center_of_mass(snap).1;
             for saddle in [saddle, -saddle] {
